@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.25)
+project(drawdown_dem VERSION 0.1.0 LANGUAGES CXX)
+
+# Release by default: the solver is useless unoptimised.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+
+option(DD_BUILD_TESTS "Build the Catch2 test suites" ON)
+option(DD_BUILD_BENCH "Build the benchmark programs in bench/" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(CLI11 QUIET)
+find_package(tomlplusplus QUIET)
+
+set(DD_VERSION ${PROJECT_VERSION})
+
+# Dependency order is the data flow: solver <- postproc <- calib.
+add_subdirectory(solver)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/postproc/CMakeLists.txt)
+  add_subdirectory(postproc)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/calib/CMakeLists.txt)
+  add_subdirectory(calib)
+endif()
+if(DD_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+
+if(DD_BUILD_TESTS)
+  enable_testing()
+  find_package(Catch2 2 REQUIRED)
+  include(Catch)
+  add_subdirectory(tests)
+endif()
