@@ -1,0 +1,24 @@
+# dd_solver: contact laws, walls, integrator, case files, run files. No image or calibration code here.
+add_library(dd_solver
+  case/case_file.cpp
+  case/case_schema.cpp
+  geometry/apparatus.cpp
+  io/h5.cpp
+  io/run_file.cpp
+  run/drawdown_run.cpp
+  run/setup.cpp
+  sim/insertion.cpp
+  sim/neighbor_list.cpp
+  sim/particles.cpp
+  sim/simulation.cpp)
+target_include_directories(dd_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(dd_solver PRIVATE DD_VERSION="${DD_VERSION}")
+target_link_libraries(dd_solver
+  PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX ${HDF5_C_LIBRARIES}
+  PRIVATE tomlplusplus::tomlplusplus)
+target_include_directories(dd_solver PUBLIC ${HDF5_C_INCLUDE_DIRS})
+target_compile_options(dd_solver PRIVATE $<$<CONFIG:Release>:-O3>)
+
+add_executable(dem-run apps/dem_run.cpp)
+target_link_libraries(dem-run PRIVATE dd_solver CLI11::CLI11)
+set_target_properties(dem-run PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,118 @@
+/// dem-run: runs one draw-down case and writes its run file (docs/dem-run.md).
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <thread>
+
+#include "case/case_file.hpp"
+#include "core/errors.hpp"
+#include "run/drawdown_run.hpp"
+#include "run/setup.hpp"
+#include "sim/insertion.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+struct Options {
+  std::string case_path;
+  std::vector<std::string> overrides;
+  int threads = 0;
+  std::string out;
+  bool quiet = false;
+  bool resume = false;
+  bool check_only = false;
+  std::string save_packing;
+  std::int64_t halt_after_steps = -1;
+};
+
+int run(const Options& o) {
+  const dd::CaseConfig c = dd::load_case(o.case_path, o.overrides);
+  dd::RunOptions ro;
+  ro.threads = o.threads > 0 ? o.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  ro.out_path = o.out.empty() ? std::filesystem::path(o.case_path).stem().string() + ".h5" : o.out;
+  ro.progress = !o.quiet && isatty(STDERR_FILENO);
+  ro.resume = o.resume;
+  ro.halt_after_steps = o.halt_after_steps;
+  ro.save_packing_path = o.save_packing;
+  ro.stop_requested = &g_stop;
+  if (o.check_only) {
+    dd::check_cohesion_stability(c);
+    const auto ts = dd::choose_time_step(c);
+    std::printf("%s: valid; %lld particles, dt = %.4g s (%.3g of the Rayleigh time %.4g s)\n", o.case_path.c_str(),
+                static_cast<long long>(dd::particle_count_for_fill(c)), ts.dt_s, ts.rayleigh_fraction, ts.rayleigh_time_s);
+    return dd::kExitOk;
+  }
+  try {
+    const dd::RunResult r = dd::run_drawdown(c, ro);
+    const double pct = r.mass_initial_kg > 0 ? 100.0 * r.mass_loss_kg / r.mass_initial_kg : 0.0;
+    std::printf("dem-run: %s | mass loss %.4g kg of %.4g kg (%.1f %%) | lower box %.4g kg | %lld particles, %lld steps, "
+                "dt %.3g s | wall %.1f s on %d threads%s -> %s\n",
+                r.arching ? "arching" : "flow", r.mass_loss_kg, r.mass_initial_kg, pct, r.mass_lower_kg,
+                static_cast<long long>(r.particle_count), static_cast<long long>(r.steps), r.dt_s, r.wall_time_s,
+                r.threads, r.settled ? "" : " (bed not settled when the flaps opened)", ro.out_path.c_str());
+    return dd::kExitOk;
+  } catch (const dd::PhysicsError& e) {
+    dd::write_unstable_run_file(c, ro.out_path, e.what(), ro.threads);
+    throw;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"dem-run: simulate one draw-down test (SI units) and write an HDF5 run file"};
+  Options o;
+  bool print_schema = false;
+  app.add_option("case", o.case_path, "case file (TOML), e.g. data/cases/small.toml");
+  app.add_option("--set", o.overrides, "override a case key, e.g. --set contact.ced_j_m3=3e5 (repeatable)");
+  app.add_option("--threads", o.threads, "OpenMP threads (default: all cores); results are reproducible per count")
+      ->check(CLI::Range(1, 1024));
+  app.add_option("--out", o.out, "run file to write (default: <case name>.h5 here)");
+  app.add_flag("--quiet,-q", o.quiet, "no progress line");
+  app.add_flag("--resume", o.resume, "continue from <out>.ckpt if it exists");
+  app.add_flag("--check", o.check_only, "validate the case and print particle count and time step, run nothing");
+  app.add_option("--save-packing", o.save_packing, "write the settled packing (HDF5) for fill.packing_file");
+  app.add_flag("--print-schema", print_schema, "print every case key as a Markdown table and exit");
+  app.add_option("--halt-after-steps", o.halt_after_steps, "testing: exit abruptly at this step, as a kill would")
+      ->group("");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : dd::kExitConfigError;
+  }
+  if (print_schema) {
+    std::cout << dd::case_schema_markdown();
+    return 0;
+  }
+  if (o.case_path.empty()) {
+    std::cerr << "dem-run: a case file is required (see --help)\n";
+    return dd::kExitConfigError;
+  }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  try {
+    return run(o);
+  } catch (const dd::ConfigError& e) {
+    std::cerr << "dem-run: configuration error: " << e.what() << "\n";
+    return dd::kExitConfigError;
+  } catch (const dd::PhysicsError& e) {
+    std::cerr << "dem-run: unstable run stopped: " << e.what() << "\n";
+    return dd::kExitPhysicsError;
+  } catch (const dd::IoError& e) {
+    std::cerr << "dem-run: I/O error: " << e.what() << "\n";
+    return dd::kExitIoError;
+  } catch (const dd::Interrupted& e) {
+    std::cerr << "dem-run: interrupted: " << e.what() << "\n";
+    return dd::kExitInterrupted;
+  } catch (const std::exception& e) {
+    std::cerr << "dem-run: internal error: " << e.what() << "\n";
+    return dd::kExitFailure;
+  }
+}

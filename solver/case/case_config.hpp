@@ -1,0 +1,101 @@
+#pragma once
+/// The validated content of a case file (docs/case-file.md), SI units.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "geometry/apparatus_geometry.hpp"
+
+namespace dd {
+
+enum class RollingModel { kNone, kCdt, kEpsd, kEpsd2 };
+enum class CohesionModel { kNone, kSjkr, kSjkr2 };
+
+struct ParticleSpec {
+  double density_kg_m3 = 2083.0;
+  double youngs_modulus_pa = 1e8;
+  double poisson_ratio = 0.3;
+  double restitution = 0.2;
+  std::string radius_distribution = "uniform";  ///< "uniform" (in radius) or "discrete"
+  double radius_min_m = 0.0;
+  double radius_max_m = 0.0;
+  std::vector<double> radii_m;            ///< discrete classes
+  std::vector<double> number_fractions;   ///< discrete classes, sum 1
+};
+
+struct ContactSpec {
+  double friction_pp = 0.5;             ///< mu_pp
+  RollingModel rolling_model = RollingModel::kEpsd2;
+  double rolling_friction = 0.3;        ///< mu_r (dimensionless)
+  double rolling_viscous_damping = 0.3; ///< eta_r, EPSD only
+  CohesionModel cohesion_model = CohesionModel::kSjkr;
+  double ced_j_m3 = 0.0;                ///< cohesion energy density, particle-particle
+  bool cohesion_reduces_limits = false; ///< LIGGGHTS tangential_reduce: limits use (Hertz+damping - cohesion)
+};
+
+/// Material of a wall group; -1 in aed_j_m3 means "same as CED" (the paper's choice).
+struct WallMaterial {
+  double youngs_modulus_pa = 1e8;
+  double poisson_ratio = 0.3;
+  double restitution = 0.2;
+  double friction = 0.41;
+  double rolling_friction = -1.0;  ///< -1: same as contact.rolling_friction
+  double aed_j_m3 = -1.0;          ///< -1: same as contact.ced_j_m3
+};
+
+struct FillSpec {
+  std::int64_t particle_count = 0;      ///< 0: from fill height and packing_fraction
+  double packing_fraction = 0.55;       ///< settled solid fraction assumed to size the count
+  double settle_ke_per_mass_j_kg = 1e-5;///< settled when (KE_trans+KE_rot)/mass falls below this
+  double settle_min_time_s = 0.1;
+  double settle_max_time_s = 1.0;
+  std::string packing_file;             ///< reuse a saved settled packing instead of filling
+};
+
+struct TimeSpec {
+  double rayleigh_fraction = 0.15;
+  double dt_s = 0.0;         ///< 0: from rayleigh_fraction
+  double flow_time_s = 1.0;  ///< simulated time after the flaps open
+};
+
+struct OutputSpec {
+  double loadcell_interval_s = 0.005;
+  std::vector<double> snapshot_times_s;  ///< after opening; the settled state and the end always
+  bool vtk = false;
+  double checkpoint_interval_s = 0.0;    ///< simulated time; 0 = off
+  double arching_mass_fraction = 0.1;    ///< mass loss below this fraction of the fill: "arching"
+};
+
+struct GuardSpec {
+  double max_overlap_fraction = 0.25;    ///< run-time: overlap / smaller radius
+  double implosion_overlap_limit = 0.05; ///< pre-run: SJKR equilibrium overlap / R*
+  std::int64_t check_interval_steps = 100;
+};
+
+struct CaseConfig {
+  std::string source_path;
+  std::string resolved_toml;  ///< the case as run (defaults and overrides applied)
+  std::vector<std::string> overrides;
+  std::uint64_t seed = 1;
+  ParticleSpec particles;
+  ContactSpec contact;
+  WallMaterial walls;            ///< [walls]
+  WallMaterial walls_upper_box;  ///< [walls.upper_box] over [walls]: side walls and floor of the upper box
+  WallMaterial walls_flaps;      ///< [walls.flaps]
+  WallMaterial walls_lower_box;  ///< [walls.lower_box]
+  ApparatusGeometry apparatus;
+  FillSpec fill;
+  TimeSpec time;
+  OutputSpec output;
+  GuardSpec guards;
+
+  double wall_aed(const WallMaterial& w) const { return w.aed_j_m3 < 0 ? contact.ced_j_m3 : w.aed_j_m3; }
+  double wall_rolling(const WallMaterial& w) const {
+    return w.rolling_friction < 0 ? contact.rolling_friction : w.rolling_friction;
+  }
+};
+
+const char* to_string(RollingModel m);
+const char* to_string(CohesionModel m);
+
+}  // namespace dd

@@ -1,0 +1,40 @@
+#pragma once
+/// Elastic-plastic spring-dashpot rolling resistance (LIGGGHTS rolling_friction epsd; Ai et al. 2011 model C;
+/// Wensrich & Katterfeld 2012).
+#include <cmath>
+
+#include "core/vec.hpp"
+
+namespace dd::contact {
+
+/// EPSD rolling stiffness k_r = 2.25 k_n mu_r^2 R*^2, N m/rad (Iwashita & Oda 1998 via Ai et al. 2011).
+inline double epsd_rolling_stiffness(double k_n, double mu_r, double r_eff) {
+  return 2.25 * k_n * mu_r * mu_r * r_eff * r_eff;
+}
+
+/// Rolling inertia I_r = 1.4 (m_i R_i^2)(m_j R_j^2)/(m_i R_i^2 + m_j R_j^2), kg m^2; a wall: 1.4 m_i R_i^2.
+inline double rolling_inertia(double m_i, double r_i, double m_j, double r_j) {
+  const double a = m_i * r_i * r_i;
+  const double b = m_j * r_j * r_j;
+  return 1.4 * a * b / (a + b);
+}
+inline double rolling_inertia_wall(double m_i, double r_i) { return 1.4 * m_i * r_i * r_i; }
+
+/// Incremental rolling spring with a plastic limit, shared by EPSD and EPSD2.
+/// `torque` is the stored spring torque (history, N m), projected onto the tangent plane each step,
+/// incremented by -k_r w_r dt and capped at `limit` = mu_r R* |F_n|. Below the limit the viscous torque
+/// -damping_coeff w_r is added (EPSD: damping_coeff = eta_r 2 sqrt(I_r k_r); EPSD2: 0).
+/// Returns the torque on particle i, N m.
+inline Vec3 rolling_spring_torque(Vec3& torque, const Vec3& n, const Vec3& w_r, double dt, double k_r, double limit,
+                                  double damping_coeff) {
+  torque -= torque.dot(n) * n;
+  torque -= k_r * dt * w_r;
+  const double m = torque.norm();
+  if (m > limit) {
+    torque *= limit / m;
+    return torque;
+  }
+  return torque - damping_coeff * w_r;
+}
+
+}  // namespace dd::contact

@@ -1,0 +1,7 @@
+#pragma once
+#include <Eigen/Core>
+#include <Eigen/Geometry>  // cross products
+
+namespace dd {
+using Vec3 = Eigen::Vector3d;
+}  // namespace dd

@@ -1,0 +1,68 @@
+#pragma once
+/// Raw little-endian binary streams for checkpoints (same machine and build; not an exchange format).
+#include <cstdint>
+#include <istream>
+#include <ostream>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "core/errors.hpp"
+
+namespace dd::io {
+
+class BinaryWriter {
+ public:
+  explicit BinaryWriter(std::ostream& out) : out_(out) {}
+  template <class T>
+  void put(const T& v) {
+    static_assert(std::is_standard_layout_v<T>);  // plain data (Eigen fixed-size vectors included)
+    out_.write(reinterpret_cast<const char*>(&v), sizeof(T));
+  }
+  template <class T>
+  void vec(const std::vector<T>& v) {
+    static_assert(std::is_standard_layout_v<T>);  // plain data (Eigen fixed-size vectors included)
+    put<std::uint64_t>(v.size());
+    out_.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+  }
+  void str(const std::string& s) {
+    put<std::uint64_t>(s.size());
+    out_.write(s.data(), static_cast<std::streamsize>(s.size()));
+  }
+
+ private:
+  std::ostream& out_;
+};
+
+class BinaryReader {
+ public:
+  explicit BinaryReader(std::istream& in) : in_(in) {}
+  template <class T>
+  void get(T& v) {
+    static_assert(std::is_standard_layout_v<T>);  // plain data (Eigen fixed-size vectors included)
+    in_.read(reinterpret_cast<char*>(&v), sizeof(T));
+    if (!in_) throw IoError("checkpoint is truncated");
+  }
+  template <class T>
+  void vec(std::vector<T>& v) {
+    std::uint64_t n = 0;
+    get(n);
+    if (n > (std::uint64_t{1} << 34) / sizeof(T)) throw IoError("checkpoint is corrupt (array too large)");
+    v.resize(n);
+    in_.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+    if (!in_) throw IoError("checkpoint is truncated");
+  }
+  void str(std::string& s) {
+    std::uint64_t n = 0;
+    get(n);
+    if (n > (std::uint64_t{1} << 30)) throw IoError("checkpoint is corrupt (string too large)");
+    s.resize(n);
+    in_.read(s.data(), static_cast<std::streamsize>(n));
+    if (!in_) throw IoError("checkpoint is truncated");
+  }
+
+ private:
+  std::istream& in_;
+};
+
+}  // namespace dd::io

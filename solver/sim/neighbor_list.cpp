@@ -1,0 +1,136 @@
+#include "sim/neighbor_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "core/errors.hpp"
+
+namespace dd {
+
+void CellGrid::init(const DomainBox& box, double cell_size_m) {
+  lo = box.lo;
+  const Vec3 ext = box.hi - box.lo;
+  // Cap the cell count: huge empty domains get bigger cells, which stays correct (edge >= cutoff).
+  cell_m = cell_size_m;
+  for (;;) {
+    nx = std::max(1, static_cast<int>(std::floor(ext.x() / cell_m)));
+    ny = std::max(1, static_cast<int>(std::floor(ext.y() / cell_m)));
+    nz = std::max(1, static_cast<int>(std::floor(ext.z() / cell_m)));
+    if (cell_count() <= 16'000'000) break;
+    cell_m *= 1.5;
+  }
+  // Stretch cells to fill the box exactly; they only grow.
+  cell_m = std::max({ext.x() / nx, ext.y() / ny, ext.z() / nz});
+}
+
+std::int32_t CellGrid::cell_of(const Vec3& p) const {
+  const Vec3 r = (p - lo) / cell_m;
+  const int ix = std::min(nx - 1, std::max(0, static_cast<int>(r.x())));
+  const int iy = std::min(ny - 1, std::max(0, static_cast<int>(r.y())));
+  const int iz = std::min(nz - 1, std::max(0, static_cast<int>(r.z())));
+  return (iz * ny + iy) * nx + ix;
+}
+
+namespace {
+
+/// History of pair (a, b) in the old list (old indices), oriented from a to b; zero if absent.
+contact::ContactHistory find_old(const NeighborList& old, std::int32_t a, std::int32_t b) {
+  for (auto k = old.offsets[a]; k < old.offsets[a + 1]; ++k)
+    if (old.neighbors[k] == b) return old.history[k];
+  for (auto k = old.offsets[b]; k < old.offsets[b + 1]; ++k)
+    if (old.neighbors[k] == a) return old.history[k].flipped();
+  return {};
+}
+
+[[noreturn]] void lost_particle(const Particles& p, std::size_t i, const DomainBox& d) {
+  std::ostringstream os;
+  os << "particle " << p.id[i] << " left the domain (position " << p.x[i].transpose() << " m, velocity "
+     << p.v[i].transpose() << " m/s; domain " << d.lo.transpose() << " to " << d.hi.transpose()
+     << " m): the run is unstable or a wall leaks";
+  throw PhysicsError(os.str());
+}
+
+}  // namespace
+
+void rebuild_neighbor_list(Particles& p, NeighborList& list, const CellGrid& grid, const DomainBox& domain,
+                           double skin_m, int threads) {
+  const std::size_t n = p.size();
+  std::vector<std::int32_t> cell(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!domain.contains(p.x[i])) lost_particle(p, i, domain);  // also catches NaN
+    cell[i] = grid.cell_of(p.x[i]);
+  }
+  // Counting sort by cell: neighbours in space become neighbours in memory.
+  const auto ncell = static_cast<std::size_t>(grid.cell_count());
+  std::vector<std::int32_t> start(ncell + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) ++start[cell[i] + 1];
+  for (std::size_t c = 0; c < ncell; ++c) start[c + 1] += start[c];
+  std::vector<std::int32_t> perm(n), fill(start.begin(), start.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) perm[fill[cell[i]]++] = static_cast<std::int32_t>(i);
+  p.permute(perm);
+  std::vector<std::int32_t> sorted_cell(n);
+  for (std::size_t k = 0; k < n; ++k) sorted_cell[k] = cell[perm[k]];
+
+  NeighborList old = std::move(list);
+  NeighborList& nl = list;
+  nl = NeighborList{};
+  nl.offsets.assign(n + 1, 0);
+
+  auto for_neighbors = [&](std::size_t i, auto&& visit) {
+    const std::int32_t c = sorted_cell[i];
+    const int ix = c % grid.nx, iy = (c / grid.nx) % grid.ny, iz = c / (grid.nx * grid.ny);
+    for (int dz = -1; dz <= 1; ++dz) {
+      const int z = iz + dz;
+      if (z < 0 || z >= grid.nz) continue;
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int y = iy + dy;
+        if (y < 0 || y >= grid.ny) continue;
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = ix + dx;
+          if (x < 0 || x >= grid.nx) continue;
+          const std::int32_t cc = (z * grid.ny + y) * grid.nx + x;
+          for (std::int32_t j = std::max<std::int32_t>(start[cc], static_cast<std::int32_t>(i) + 1);
+               j < start[cc + 1]; ++j) {
+            const double cut = p.radius[i] + p.radius[j] + skin_m;
+            if ((p.x[i] - p.x[j]).squaredNorm() < cut * cut) visit(j);
+          }
+        }
+      }
+    }
+  };
+
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t i = 0; i < n; ++i) {
+    std::int64_t count = 0;
+    for_neighbors(i, [&](std::int32_t) { ++count; });
+    nl.offsets[i + 1] = count;
+  }
+  for (std::size_t i = 0; i < n; ++i) nl.offsets[i + 1] += nl.offsets[i];
+  nl.neighbors.resize(static_cast<std::size_t>(nl.offsets[n]));
+  nl.history.assign(nl.neighbors.size(), {});
+  const bool has_old = old.offsets.size() == n + 1;
+
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t i = 0; i < n; ++i) {
+    auto k = nl.offsets[i];
+    for_neighbors(i, [&](std::int32_t j) {
+      nl.neighbors[k] = j;
+      if (has_old) nl.history[k] = find_old(old, perm[i], perm[j]);
+      ++k;
+    });
+  }
+
+  // Rows split so that each thread gets about the same number of pairs plus particles.
+  nl.thread_rows.assign(threads + 1, n);
+  nl.thread_rows[0] = 0;
+  const double total = static_cast<double>(nl.offsets[n] + static_cast<std::int64_t>(n));
+  std::size_t row = 0;
+  for (int t = 1; t < threads; ++t) {
+    const double target = total * t / threads;
+    while (row < n && static_cast<double>(nl.offsets[row] + static_cast<std::int64_t>(row)) < target) ++row;
+    nl.thread_rows[t] = row;
+  }
+}
+
+}  // namespace dd

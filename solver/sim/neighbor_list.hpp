@@ -1,0 +1,35 @@
+#pragma once
+/// Half neighbour list in CSR form with the contact history stored beside each entry.
+#include <cstdint>
+#include <vector>
+
+#include "contact/contact_law.hpp"
+#include "geometry/wall.hpp"
+#include "sim/particles.hpp"
+
+namespace dd {
+
+/// Uniform cells over the domain box, edge >= the largest interaction distance.
+struct CellGrid {
+  Vec3 lo = Vec3::Zero();
+  double cell_m = 1.0;
+  int nx = 1, ny = 1, nz = 1;
+  void init(const DomainBox& box, double cell_size_m);
+  std::int64_t cell_count() const { return static_cast<std::int64_t>(nx) * ny * nz; }
+  /// Cell of a position inside the box (callers check the box first).
+  std::int32_t cell_of(const Vec3& p) const;
+};
+
+struct NeighborList {
+  std::vector<std::int64_t> offsets;            ///< row i: [offsets[i], offsets[i+1])
+  std::vector<std::int32_t> neighbors;          ///< partner index j > i
+  std::vector<contact::ContactHistory> history; ///< one per entry
+  std::vector<std::size_t> thread_rows;         ///< row ranges of equal work per thread (size threads+1)
+};
+
+/// Sorts the particles by cell, builds the list for cutoff r_i + r_j + skin, and carries the history of
+/// the old list over by particle identity. Throws PhysicsError if a particle is outside the domain.
+void rebuild_neighbor_list(Particles& p, NeighborList& list, const CellGrid& grid, const DomainBox& domain,
+                           double skin_m, int threads);
+
+}  // namespace dd

@@ -1,0 +1,365 @@
+#include "sim/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <istream>
+#include <ostream>
+#include <sstream>
+
+#include <omp.h>
+
+#include "core/errors.hpp"
+#include "io/binary_stream.hpp"
+
+namespace dd {
+
+using contact::ContactGeometry;
+using contact::ContactHistory;
+using contact::ContactMotion;
+
+Simulation::Simulation(SimulationSetup setup, Particles particles) : setup_(std::move(setup)), p_(std::move(particles)) {
+  init();
+  refresh();
+}
+
+Simulation::Simulation(SimulationSetup setup, Particles particles, NoRefresh)
+    : setup_(std::move(setup)), p_(std::move(particles)) {}
+
+Simulation Simulation::from_state(SimulationSetup setup, std::istream& in) {
+  Simulation s(std::move(setup), Particles{}, NoRefresh{});
+  s.load_state(in);
+  s.init();
+  return s;
+}
+
+void Simulation::init() {
+  if (setup_.threads < 1) setup_.threads = 1;
+  max_radius_ = 0.0;
+  double r_min = 1e300;
+  for (double r : p_.radius) {
+    max_radius_ = std::max(max_radius_, r);
+    r_min = std::min(r_min, r);
+  }
+  if (p_.size() == 0) r_min = max_radius_ = 1e-3;
+  if (setup_.skin_m <= 0) setup_.skin_m = 0.3 * r_min;
+  for (const auto& w : setup_.walls)
+    if (w.material < 0 || w.material >= static_cast<int>(setup_.wall_materials.size()))
+      throw ConfigError("wall '" + w.name + "' names wall material " + std::to_string(w.material) +
+                        " but only " + std::to_string(setup_.wall_materials.size()) + " are defined");
+  grid_.init(setup_.domain, 2.0 * max_radius_ + setup_.skin_m);
+  thread_f_.assign(setup_.threads, {});
+  thread_t_.assign(setup_.threads, {});
+  thread_wall_f_.assign(setup_.threads, std::vector<Vec3>(setup_.walls.size(), Vec3::Zero()));
+  if (wall_force_.size() != setup_.walls.size()) wall_force_.assign(setup_.walls.size(), Vec3::Zero());
+}
+
+void Simulation::refresh() {
+  rebuild();
+  compute_forces();
+}
+
+void Simulation::set_wall_active(int wall, bool active) {
+  setup_.walls.at(static_cast<std::size_t>(wall)).active = active;
+  if (!active)
+    for (auto& slots : p_.wall_contacts)
+      for (auto& s : slots)
+        if (s.wall == wall) s = WallContactSlot{};
+}
+
+void Simulation::rebuild() {
+  rebuild_neighbor_list(p_, nlist_, grid_, setup_.domain, setup_.skin_m, setup_.threads);
+  x_ref_ = p_.x;
+  ++rebuilds_;
+}
+
+void Simulation::step() {
+  const double dt = setup_.dt_s, half = 0.5 * dt;
+  const Vec3 g = setup_.gravity;
+  const std::size_t n = p_.size();
+  const double trigger = 0.25 * setup_.skin_m * setup_.skin_m;  // (skin/2)^2
+  int need_rebuild = 0;
+#pragma omp parallel for schedule(static) num_threads(setup_.threads) reduction(max : need_rebuild)
+  for (std::size_t i = 0; i < n; ++i) {
+    p_.v[i] += (p_.f[i] * p_.inv_mass[i] + g) * half;
+    p_.w[i] += p_.t[i] * (p_.inv_inertia[i] * half);
+    p_.x[i] += p_.v[i] * dt;
+    if (!((p_.x[i] - x_ref_[i]).squaredNorm() <= trigger)) need_rebuild = 1;  // NaN also rebuilds
+  }
+  if (need_rebuild) rebuild();
+  compute_forces();
+#pragma omp parallel for schedule(static) num_threads(setup_.threads)
+  for (std::size_t i = 0; i < n; ++i) {
+    p_.v[i] += (p_.f[i] * p_.inv_mass[i] + g) * half;
+    p_.w[i] += p_.t[i] * (p_.inv_inertia[i] * half);
+  }
+  time_s_ += dt;
+  ++steps_;
+}
+
+void Simulation::compute_forces() {
+  contact::dispatch_models(setup_.rolling, setup_.cohesion, [&](auto r, auto c) {
+    compute_forces_impl<decltype(r)::value, decltype(c)::value>();
+  });
+}
+
+template <RollingModel R, CohesionModel C>
+void Simulation::wall_forces_impl(std::size_t i, int thread, Vec3& f, Vec3& t, double& max_ov) {
+  const double r = p_.radius[i];
+  const Vec3& xi = p_.x[i];
+  WallSlots& slots = p_.wall_contacts[i];
+  const auto& walls = setup_.walls;
+  for (std::size_t wi = 0; wi < walls.size(); ++wi) {
+    const RectWall& w = walls[wi];
+    const int wid = static_cast<int>(wi);
+    int slot = -1;
+    for (int s = 0; s < kWallSlots; ++s)
+      if (slots[s].wall == wid) slot = s;
+    bool touching = false;
+    Vec3 d;
+    double dist2 = 0;
+    if (w.active) {
+      bool inside = true;
+      const Vec3 q = w.closest_point(xi, &inside);
+      d = xi - q;
+      dist2 = d.squaredNorm();
+      touching = dist2 < r * r && dist2 > 0;
+      if (touching && !inside && w.seam_group >= 0) {
+        for (std::size_t o = 0; o < walls.size(); ++o)
+          if (o != wi && walls[o].active && walls[o].seam_group == w.seam_group && walls[o].projects_inside(xi))
+            touching = false;
+      }
+    }
+    if (!touching) {
+      if (slot >= 0) slots[slot] = WallContactSlot{};
+      continue;
+    }
+    if (slot < 0) {
+      for (int s = 0; s < kWallSlots && slot < 0; ++s)
+        if (slots[s].wall < 0) slot = s;
+      if (slot < 0) {
+        std::ostringstream os;
+        os << "particle " << p_.id[i] << " touches more than " << kWallSlots << " walls at " << xi.transpose();
+        throw PhysicsError(os.str());
+      }
+      slots[slot].wall = wid;
+      slots[slot].history = ContactHistory{};
+    }
+    const double dist = std::sqrt(dist2);
+    const contact::PairConstants& pc = setup_.wall_materials[static_cast<std::size_t>(w.material)];
+    ContactGeometry geo;
+    geo.n = d / dist;
+    geo.delta = r - dist;
+    geo.r_eff = r;
+    geo.m_eff = p_.mass[i];
+    geo.lever_i = dist;
+    geo.lever_j = 0.0;
+    geo.cohesion_area = contact::wall_cohesion_area<C>(dist, r);
+    geo.rolling_inertia = contact::rolling_inertia_wall(p_.mass[i], r);
+    const ContactMotion mo{p_.v[i], p_.w[i], Vec3::Zero()};
+    const auto res = contact::evaluate_contact<R, C>(pc, geo, mo, slots[slot].history, setup_.dt_s,
+                                                     setup_.cohesion_reduces_limits);
+    f += res.force_i;
+    t += res.torque_i;
+    thread_wall_f_[thread][wi] -= res.force_i;
+    max_ov = std::max(max_ov, geo.delta / r);
+  }
+}
+
+template <RollingModel R, CohesionModel C>
+void Simulation::compute_forces_impl() {
+  const std::size_t n = p_.size();
+  const int nt = setup_.threads;
+  const contact::PairConstants pc = setup_.particle_pair;
+  const double dt = setup_.dt_s;
+  const bool reduce = setup_.cohesion_reduces_limits;
+  double max_ov = 0.0;
+#pragma omp parallel num_threads(nt) reduction(max : max_ov)
+  {
+    const int tid = omp_get_thread_num();
+    // Thread 0 writes straight into the particle arrays; the others into private buffers summed below in a
+    // fixed order, so the result does not depend on scheduling.
+    Vec3* F = p_.f.data();
+    Vec3* T = p_.t.data();
+    if (tid != 0) {
+      thread_f_[tid].assign(n, Vec3::Zero());
+      thread_t_[tid].assign(n, Vec3::Zero());
+      F = thread_f_[tid].data();
+      T = thread_t_[tid].data();
+    } else {
+      std::fill(p_.f.begin(), p_.f.end(), Vec3::Zero());
+      std::fill(p_.t.begin(), p_.t.end(), Vec3::Zero());
+    }
+    std::fill(thread_wall_f_[tid].begin(), thread_wall_f_[tid].end(), Vec3::Zero());
+#pragma omp barrier
+    const std::size_t row_begin = nlist_.thread_rows[static_cast<std::size_t>(tid)];
+    const std::size_t row_end = nlist_.thread_rows[static_cast<std::size_t>(tid) + 1];
+    for (std::size_t i = row_begin; i < row_end; ++i) {
+      const Vec3 xi = p_.x[i];
+      const double ri = p_.radius[i];
+      for (auto k = nlist_.offsets[i]; k < nlist_.offsets[i + 1]; ++k) {
+        const auto j = static_cast<std::size_t>(nlist_.neighbors[static_cast<std::size_t>(k)]);
+        const Vec3 dx = xi - p_.x[j];
+        const double rj = p_.radius[j];
+        const double rsum = ri + rj;
+        const double dist2 = dx.squaredNorm();
+        ContactHistory& h = nlist_.history[static_cast<std::size_t>(k)];
+        if (dist2 >= rsum * rsum) {
+          h = ContactHistory{};  // memory cleared at separation
+          continue;
+        }
+        const double dist = std::sqrt(dist2);
+        ContactGeometry geo;
+        geo.n = dx / dist;
+        geo.delta = rsum - dist;
+        geo.r_eff = contact::effective_radius(ri, rj);
+        geo.m_eff = contact::effective_mass(p_.mass[i], p_.mass[j]);
+        geo.lever_i = ri - 0.5 * geo.delta;
+        geo.lever_j = rj - 0.5 * geo.delta;
+        geo.cohesion_area = contact::pair_cohesion_area<C>(dist, ri, rj, geo.delta, geo.r_eff);
+        if constexpr (R == RollingModel::kEpsd)
+          geo.rolling_inertia = contact::rolling_inertia(p_.mass[i], ri, p_.mass[j], rj);
+        const ContactMotion mo{p_.v[i] - p_.v[j], p_.w[i], p_.w[j]};
+        const auto res = contact::evaluate_contact<R, C>(pc, geo, mo, h, dt, reduce);
+        F[i] += res.force_i;
+        F[j] -= res.force_i;
+        T[i] += res.torque_i;
+        T[j] += res.torque_j;
+        max_ov = std::max(max_ov, geo.delta / std::min(ri, rj));
+      }
+    }
+#pragma omp barrier
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int t = 1; t < nt; ++t) {
+        p_.f[i] += thread_f_[t][i];
+        p_.t[i] += thread_t_[t][i];
+      }
+      if (!setup_.walls.empty()) wall_forces_impl<R, C>(i, tid, p_.f[i], p_.t[i], max_ov);
+    }
+  }
+  for (std::size_t w = 0; w < wall_force_.size(); ++w) {
+    Vec3 s = Vec3::Zero();
+    for (int t = 0; t < nt; ++t) s += thread_wall_f_[t][w];
+    wall_force_[w] = s;
+  }
+  max_overlap_fraction_ = max_ov;
+}
+
+double Simulation::kinetic_energy_translational() const {
+  double e = 0;
+  for (std::size_t i = 0; i < p_.size(); ++i) e += 0.5 * p_.mass[i] * p_.v[i].squaredNorm();
+  return e;
+}
+
+double Simulation::kinetic_energy_rotational() const {
+  double e = 0;
+  for (std::size_t i = 0; i < p_.size(); ++i) e += 0.5 * p_.w[i].squaredNorm() / p_.inv_inertia[i];
+  return e;
+}
+
+double Simulation::potential_energy() const {
+  double e = 0;
+  for (std::size_t i = 0; i < p_.size(); ++i) e -= p_.mass[i] * setup_.gravity.dot(p_.x[i]);
+  return e;
+}
+
+double Simulation::total_mass() const {
+  double m = 0;
+  for (double x : p_.mass) m += x;
+  return m;
+}
+
+double Simulation::elastic_energy() const {
+  double e = 0;
+  const auto& pc = setup_.particle_pair;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    for (auto k = nlist_.offsets[i]; k < nlist_.offsets[i + 1]; ++k) {
+      const auto j = static_cast<std::size_t>(nlist_.neighbors[static_cast<std::size_t>(k)]);
+      const double dist = (p_.x[i] - p_.x[j]).norm();
+      const double delta = p_.radius[i] + p_.radius[j] - dist;
+      if (delta <= 0) continue;
+      const double r_eff = contact::effective_radius(p_.radius[i], p_.radius[j]);
+      e += contact::hertz_energy(pc.e_star, r_eff, delta);
+      const double kt = contact::tangential_stiffness(pc.g_star, r_eff, delta);
+      e += 0.5 * kt * nlist_.history[static_cast<std::size_t>(k)].shear.squaredNorm();
+    }
+    for (const auto& w : setup_.walls) {
+      if (!w.active) continue;
+      const double dist = (p_.x[i] - w.closest_point(p_.x[i])).norm();
+      const double delta = p_.radius[i] - dist;
+      if (delta > 0) e += contact::hertz_energy(setup_.wall_materials[static_cast<std::size_t>(w.material)].e_star,
+                                                p_.radius[i], delta);
+    }
+  }
+  return e;
+}
+
+void Simulation::check_finite() const {
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    if (!p_.x[i].allFinite() || !p_.v[i].allFinite() || !p_.w[i].allFinite()) {
+      std::ostringstream os;
+      os << "particle " << p_.id[i] << " has a non-finite position or velocity at t = " << time_s_ << " s";
+      throw PhysicsError(os.str());
+    }
+  }
+}
+
+void Simulation::save_state(std::ostream& out) const {
+  io::BinaryWriter w(out);
+  w.put(time_s_);
+  w.put(steps_);
+  w.put(rebuilds_);
+  w.put(max_overlap_fraction_);
+  w.vec(p_.id);
+  w.vec(p_.x);
+  w.vec(p_.v);
+  w.vec(p_.w);
+  w.vec(p_.f);
+  w.vec(p_.t);
+  w.vec(p_.radius);
+  w.vec(p_.mass);
+  w.vec(p_.inv_mass);
+  w.vec(p_.inv_inertia);
+  w.vec(p_.wall_contacts);
+  w.vec(nlist_.offsets);
+  w.vec(nlist_.neighbors);
+  w.vec(nlist_.history);
+  w.vec(nlist_.thread_rows);
+  w.vec(x_ref_);
+  w.vec(wall_force_);
+  std::vector<char> active;
+  for (const auto& wall : setup_.walls) active.push_back(wall.active ? 1 : 0);
+  w.vec(active);
+}
+
+void Simulation::load_state(std::istream& in) {
+  io::BinaryReader r(in);
+  r.get(time_s_);
+  r.get(steps_);
+  r.get(rebuilds_);
+  r.get(max_overlap_fraction_);
+  r.vec(p_.id);
+  r.vec(p_.x);
+  r.vec(p_.v);
+  r.vec(p_.w);
+  r.vec(p_.f);
+  r.vec(p_.t);
+  r.vec(p_.radius);
+  r.vec(p_.mass);
+  r.vec(p_.inv_mass);
+  r.vec(p_.inv_inertia);
+  r.vec(p_.wall_contacts);
+  r.vec(nlist_.offsets);
+  r.vec(nlist_.neighbors);
+  r.vec(nlist_.history);
+  r.vec(nlist_.thread_rows);
+  r.vec(x_ref_);
+  r.vec(wall_force_);
+  std::vector<char> active;
+  r.vec(active);
+  if (active.size() != setup_.walls.size() || nlist_.thread_rows.size() != static_cast<std::size_t>(setup_.threads) + 1)
+    throw IoError("checkpoint does not match this case (walls or thread count differ)");
+  for (std::size_t k = 0; k < active.size(); ++k) setup_.walls[k].active = active[k] != 0;
+}
+
+}  // namespace dd

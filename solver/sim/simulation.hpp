@@ -1,0 +1,103 @@
+#pragma once
+/// The DEM integrator: velocity Verlet, cell-sorted half neighbour list with contact history, OpenMP forces
+/// with per-thread buffers (no atomics), walls. Deterministic for a given setup and thread count.
+#include <cstdint>
+#include <iosfwd>
+#include <vector>
+
+#include "case/case_config.hpp"
+#include "contact/effective_properties.hpp"
+#include "geometry/wall.hpp"
+#include "sim/neighbor_list.hpp"
+#include "sim/particles.hpp"
+
+namespace dd {
+
+struct SimulationSetup {
+  contact::PairConstants particle_pair;               ///< particle-particle
+  std::vector<contact::PairConstants> wall_materials; ///< particle-wall, indexed by RectWall::material
+  RollingModel rolling = RollingModel::kNone;
+  CohesionModel cohesion = CohesionModel::kNone;
+  bool cohesion_reduces_limits = false;
+  Vec3 gravity = Vec3(0, 0, -9.81);  ///< m/s^2
+  double dt_s = 1e-6;
+  double skin_m = 0.0;               ///< Verlet skin; 0: 0.3 x smallest radius
+  DomainBox domain;
+  std::vector<RectWall> walls;
+  int threads = 1;
+};
+
+class Simulation {
+ public:
+  Simulation(SimulationSetup setup, Particles particles);
+  /// Restores a simulation saved by save_state() with the same setup (checkpoint resume).
+  static Simulation from_state(SimulationSetup setup, std::istream& in);
+
+  /// Advances one time step.
+  void step();
+  void run_steps(std::int64_t n) {
+    for (std::int64_t k = 0; k < n; ++k) step();
+  }
+
+  double time_s() const { return time_s_; }
+  std::int64_t step_count() const { return steps_; }
+  double dt_s() const { return setup_.dt_s; }
+  const SimulationSetup& setup() const { return setup_; }
+  const Particles& particles() const { return p_; }
+  /// Mutable access for tests and setup; call refresh() after changing positions.
+  Particles& particles_mut() { return p_; }
+  /// Rebuilds the neighbour list and recomputes forces (after external changes of the state).
+  void refresh();
+
+  void set_wall_active(int wall, bool active);
+  const std::vector<RectWall>& walls() const { return setup_.walls; }
+
+  /// Sum of the forces the particles exert on each wall in the last force evaluation, N.
+  const std::vector<Vec3>& wall_forces() const { return wall_force_; }
+  /// Largest overlap / smaller radius of the last force evaluation.
+  double max_overlap_fraction() const { return max_overlap_fraction_; }
+  std::int64_t rebuild_count() const { return rebuilds_; }
+  std::size_t pair_count() const { return nlist_.neighbors.size(); }
+
+  double kinetic_energy_translational() const;
+  double kinetic_energy_rotational() const;
+  /// Gravitational potential energy relative to the origin, J.
+  double potential_energy() const;
+  /// Elastic energy in normal and tangential springs of all contacts, J (Hertz 8/15 E* sqrt(R*) d^2.5).
+  double elastic_energy() const;
+  double total_mass() const;
+
+  /// Throws PhysicsError when a position or velocity is not finite.
+  void check_finite() const;
+
+  /// Binary state for checkpoints (the setup is rebuilt from the case).
+  void save_state(std::ostream& out) const;
+  void load_state(std::istream& in);
+
+ private:
+  struct NoRefresh {};
+  Simulation(SimulationSetup setup, Particles particles, NoRefresh);
+  void init();
+  void rebuild();
+  void compute_forces();
+  template <RollingModel R, CohesionModel C>
+  void compute_forces_impl();
+  template <RollingModel R, CohesionModel C>
+  void wall_forces_impl(std::size_t i, int thread, Vec3& f, Vec3& t, double& max_ov);
+
+  SimulationSetup setup_;
+  Particles p_;
+  NeighborList nlist_;
+  CellGrid grid_;
+  std::vector<Vec3> x_ref_;  ///< positions at the last rebuild
+  std::vector<std::vector<Vec3>> thread_f_, thread_t_;
+  std::vector<std::vector<Vec3>> thread_wall_f_;
+  std::vector<Vec3> wall_force_;
+  double time_s_ = 0.0;
+  std::int64_t steps_ = 0;
+  std::int64_t rebuilds_ = 0;
+  double max_overlap_fraction_ = 0.0;
+  double max_radius_ = 0.0;
+};
+
+}  // namespace dd
