@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(drawdown_dem VERSION 0.1.0 LANGUAGES CXX)
+project(drawdown_dem VERSION 0.1.0 LANGUAGES C CXX)  # C: FindHDF5 try-compiles a C test
 
 # Release by default: the solver is useless unoptimised.
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -26,7 +26,9 @@ find_package(tomlplusplus QUIET)
 set(DD_VERSION ${PROJECT_VERSION})
 
 # Dependency order is the data flow: solver <- postproc <- calib.
-add_subdirectory(solver)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/solver/CMakeLists.txt)
+  add_subdirectory(solver)
+endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/postproc/CMakeLists.txt)
   add_subdirectory(postproc)
 endif()

@@ -1,0 +1,13 @@
+# dd_calib: sweep planning/running/collecting (dem-sweep) and iso-band calibration analysis (dem-iso).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+if(NOT TARGET CLI11::CLI11 OR NOT TARGET tomlplusplus::tomlplusplus)
+  message(FATAL_ERROR "calib needs CLI11 (libcli11-dev) and toml++ (libtomlplusplus-dev)")
+endif()
+
+add_library(dd_calib STATIC
+  csv.cpp results_table.cpp measurements.cpp surface.cpp raster.cpp iso.cpp report.cpp)
+target_include_directories(dd_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(dd_calib
+  PUBLIC Eigen3::Eigen
+  PRIVATE tomlplusplus::tomlplusplus PkgConfig::CAIRO hdf5::hdf5)
