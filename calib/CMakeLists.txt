@@ -6,8 +6,13 @@ if(NOT TARGET CLI11::CLI11 OR NOT TARGET tomlplusplus::tomlplusplus)
 endif()
 
 add_library(dd_calib STATIC
-  csv.cpp results_table.cpp measurements.cpp surface.cpp raster.cpp iso.cpp report.cpp)
+  csv.cpp results_table.cpp measurements.cpp surface.cpp raster.cpp iso.cpp report.cpp
+  contour.cpp plot_canvas.cpp plot.cpp)
 target_include_directories(dd_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dd_calib
   PUBLIC Eigen3::Eigen
-  PRIVATE tomlplusplus::tomlplusplus PkgConfig::CAIRO hdf5::hdf5)
+  PUBLIC PkgConfig::CAIRO
+  PRIVATE tomlplusplus::tomlplusplus hdf5::hdf5)
+
+add_executable(dem-iso apps/dem_iso.cpp)
+target_link_libraries(dem-iso PRIVATE dd_calib CLI11::CLI11)
