@@ -7,7 +7,7 @@ endif()
 
 add_library(dd_calib STATIC
   csv.cpp results_table.cpp measurements.cpp surface.cpp raster.cpp iso.cpp report.cpp
-  contour.cpp plot_canvas.cpp plot.cpp)
+  contour.cpp plot_canvas.cpp plot.cpp ced_bounds.cpp)
 target_include_directories(dd_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dd_calib
   PUBLIC Eigen3::Eigen

@@ -1,3 +1,3 @@
-add_executable(calib_tests iso_test.cpp plot_golden_test.cpp)
+add_executable(calib_tests iso_test.cpp plot_golden_test.cpp ced_bounds_test.cpp)
 target_link_libraries(calib_tests PRIVATE dd_calib dd_test_main)
 catch_discover_tests(calib_tests)
