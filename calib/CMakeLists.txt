@@ -7,7 +7,8 @@ endif()
 
 add_library(dd_calib STATIC
   csv.cpp results_table.cpp measurements.cpp surface.cpp raster.cpp iso.cpp report.cpp
-  contour.cpp plot_canvas.cpp plot.cpp ced_bounds.cpp)
+  contour.cpp plot_canvas.cpp plot.cpp ced_bounds.cpp
+  sampling.cpp design.cpp manifest.cpp runner.cpp collect.cpp angles_bridge.cpp slurm.cpp)
 target_include_directories(dd_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dd_calib
   PUBLIC Eigen3::Eigen
@@ -16,3 +17,6 @@ target_link_libraries(dd_calib
 
 add_executable(dem-iso apps/dem_iso.cpp)
 target_link_libraries(dem-iso PRIVATE dd_calib CLI11::CLI11)
+
+add_executable(dem-sweep apps/dem_sweep.cpp)
+target_link_libraries(dem-sweep PRIVATE dd_calib CLI11::CLI11)

@@ -1,0 +1,115 @@
+// dem-sweep: plan, run (resumable, local processes or SLURM array) and collect a parameter sweep
+// (docs/calibration.md).
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "collect.hpp"
+#include "design.hpp"
+#include "errors.hpp"
+#include "manifest.hpp"
+#include "runner.hpp"
+#include "slurm.hpp"
+
+namespace {
+
+struct Options {
+  std::string design, dir, solver;
+  int procs = 1, threads = 1, max_runs = -1, index = -1, max_parallel = 0;
+  std::string partition, time_limit = "04:00:00";
+  bool quiet = false;
+};
+
+std::string exe_path() {
+  std::error_code ec;
+  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? "dem-sweep" : p.string();
+}
+
+dd::calib::RunOptions run_options(const Options& o) {
+  dd::calib::RunOptions r;
+  r.solver = o.solver.empty() ? dd::calib::default_solver_path() : o.solver;
+  r.procs = o.procs;
+  r.threads = o.threads;
+  r.max_runs = o.max_runs;
+  r.progress = !o.quiet;
+  if (!std::filesystem::exists(r.solver)) throw dd::calib::InputError(r.solver, "solver not found (use --solver)");
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace dd::calib;
+  CLI::App app{"dem-sweep: plan, run and collect DEM parameter sweeps"};
+  app.require_subcommand(1);
+  Options o;
+  auto* plan_cmd = app.add_subcommand("plan", "expand a design file into DIR/manifest.csv");
+  plan_cmd->add_option("design", o.design, "design file (TOML)")->required();
+  plan_cmd->add_option("--out", o.dir, "sweep folder")->required();
+  auto* run_cmd = app.add_subcommand("run", "run every row without a run file (resumable)");
+  run_cmd->add_option("dir", o.dir, "sweep folder")->required();
+  run_cmd->add_option("-P,--procs", o.procs, "concurrent runs")->check(CLI::PositiveNumber);
+  run_cmd->add_option("--max-runs", o.max_runs, "start at most N runs, then stop");
+  run_cmd->add_flag("--quiet", o.quiet, "no progress lines");
+  auto* one_cmd = app.add_subcommand("run-one", "run manifest row --index (for SLURM array tasks)");
+  one_cmd->add_option("dir", o.dir, "sweep folder")->required();
+  one_cmd->add_option("--index", o.index, "manifest row")->required();
+  auto* slurm_cmd = app.add_subcommand("emit-slurm", "write DIR/sweep.sbatch (array job, one task per row)");
+  slurm_cmd->add_option("dir", o.dir, "sweep folder")->required();
+  slurm_cmd->add_option("--max-parallel", o.max_parallel, "array throttle (%N)");
+  slurm_cmd->add_option("--partition", o.partition, "SLURM partition");
+  slurm_cmd->add_option("--time", o.time_limit, "time limit per task");
+  auto* collect_cmd = app.add_subcommand("collect", "build DIR/results.csv from the run files");
+  collect_cmd->add_option("dir", o.dir, "sweep folder")->required();
+  for (auto* c : {run_cmd, one_cmd, slurm_cmd}) {
+    c->add_option("-T,--threads", o.threads, "threads per run")->check(CLI::PositiveNumber);
+    c->add_option("--solver", o.solver, "dem-run executable (default: next to dem-sweep)");
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    if (*plan_cmd) {
+      const Manifest m = plan(read_design(o.design), o.dir);
+      std::printf("%zu runs planned in %s/manifest.csv\n", m.rows.size(), o.dir.c_str());
+    } else if (*run_cmd) {
+      const SweepSummary s = run_sweep(read_manifest(o.dir), run_options(o));
+      std::printf("%d/%d runs have a run file; this session: %d ok, %d unstable, %d failed; %d not started\n",
+                  s.skipped + s.ok + s.unstable, s.total, s.ok, s.unstable, s.failed, s.remaining);
+      return s.failed ? 1 : 0;
+    } else if (*one_cmd) {
+      const Manifest m = read_manifest(o.dir);
+      if (o.index < 0 || o.index >= static_cast<int>(m.rows.size()))
+        throw InputError(o.dir, "--index " + std::to_string(o.index) + " outside 0.." + std::to_string(m.rows.size() - 1));
+      const auto& row = m.rows[o.index];
+      if (std::filesystem::exists(run_file(m.dir, row.run_id))) return 0;
+      const RowOutcome out = run_row(m, row, run_options(o));
+      return out == RowOutcome::ok || out == RowOutcome::unstable ? 0 : 1;
+    } else if (*slurm_cmd) {
+      SlurmOptions so;
+      so.sweep_exe = exe_path();
+      so.solver = std::filesystem::absolute(run_options(o).solver).string();
+      so.threads = o.threads;
+      so.max_parallel = o.max_parallel;
+      so.partition = o.partition;
+      so.time_limit = o.time_limit;
+      std::printf("%s\n", emit_slurm(read_manifest(o.dir), so).c_str());
+    } else if (*collect_cmd) {
+      const auto rows = collect_to_csv(read_manifest(o.dir));
+      size_t ok = 0;
+      for (const auto& r : rows) ok += r.status == RunStatus::ok;
+      std::printf("%zu rows (%zu ok) in %s/results.csv\n", rows.size(), ok, o.dir.c_str());
+    }
+    return 0;
+  } catch (const InputError& e) {
+    std::cerr << "dem-sweep: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "dem-sweep: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,66 @@
+#include "manifest.hpp"
+
+#include <filesystem>
+#include <set>
+
+#include "csv.hpp"
+#include "errors.hpp"
+
+namespace dd::calib {
+
+namespace fs = std::filesystem;
+
+std::string run_file(const std::string& dir, const std::string& id) { return (fs::path(dir) / "runs" / (id + ".h5")).string(); }
+std::string fail_file(const std::string& dir, const std::string& id) { return (fs::path(dir) / "runs" / (id + ".failed")).string(); }
+std::string log_file(const std::string& dir, const std::string& id) { return (fs::path(dir) / "logs" / (id + ".log")).string(); }
+
+Manifest plan(const Design& d, const std::string& dir) {
+  const auto runs = expand(d);
+  Manifest m;
+  m.dir = dir;
+  std::set<std::string> keys, ids;
+  for (const auto& r : runs) {
+    if (!ids.insert(r.run_id).second) throw InputError(d.source, "two runs share the id " + r.run_id + " (duplicate parameter sets)");
+    for (const auto& kv : r.set) keys.insert(kv.first);
+  }
+  m.keys.assign(keys.begin(), keys.end());
+  CsvTable t;
+  t.header = {"index", "run_id", "case"};
+  t.header.insert(t.header.end(), m.keys.begin(), m.keys.end());
+  for (size_t i = 0; i < runs.size(); ++i) {
+    ManifestRow row{static_cast<int>(i), runs[i].run_id, d.base_case, runs[i].set};
+    std::vector<std::string> cells = {std::to_string(i), row.run_id, row.case_path};
+    for (const auto& k : m.keys) cells.push_back(row.set.count(k) ? row.set.at(k) : "");
+    t.rows.push_back(cells);
+    m.rows.push_back(row);
+  }
+  fs::create_directories(fs::path(dir) / "runs");
+  fs::create_directories(fs::path(dir) / "logs");
+  write_csv((fs::path(dir) / "manifest.csv").string(), t);
+  fs::copy_file(d.source, fs::path(dir) / "design.toml", fs::copy_options::overwrite_existing);
+  return m;
+}
+
+Manifest read_manifest(const std::string& dir) {
+  const std::string path = (fs::path(dir) / "manifest.csv").string();
+  if (!fs::exists(path)) throw InputError(path, "no manifest (run `dem-sweep plan DESIGN --out DIR` first)");
+  const CsvTable t = read_csv(path);
+  if (t.header.size() < 3 || t.header[0] != "index" || t.header[1] != "run_id" || t.header[2] != "case")
+    throw InputError(path, "header must start with index,run_id,case");
+  Manifest m;
+  m.dir = dir;
+  m.keys.assign(t.header.begin() + 3, t.header.end());
+  for (size_t r = 0; r < t.rows.size(); ++r) {
+    ManifestRow row;
+    row.index = std::stoi(t.rows[r][0]);
+    if (row.index != static_cast<int>(r)) throw InputError(path, "line " + std::to_string(r + 2) + ": index out of order");
+    row.run_id = t.rows[r][1];
+    row.case_path = t.rows[r][2];
+    for (size_t k = 0; k < m.keys.size(); ++k)
+      if (!t.rows[r][k + 3].empty()) row.set[m.keys[k]] = t.rows[r][k + 3];
+    m.rows.push_back(row);
+  }
+  return m;
+}
+
+}  // namespace dd::calib
