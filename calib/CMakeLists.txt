@@ -1,0 +1,22 @@
+# dd_calib: sweep planning/running/collecting (dem-sweep) and iso-band calibration analysis (dem-iso).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+if(NOT TARGET CLI11::CLI11 OR NOT TARGET tomlplusplus::tomlplusplus)
+  message(FATAL_ERROR "calib needs CLI11 (libcli11-dev) and toml++ (libtomlplusplus-dev)")
+endif()
+
+add_library(dd_calib STATIC
+  csv.cpp results_table.cpp measurements.cpp surface.cpp raster.cpp iso.cpp report.cpp
+  contour.cpp plot_canvas.cpp plot.cpp ced_bounds.cpp
+  sampling.cpp design.cpp manifest.cpp runner.cpp collect.cpp angles_bridge.cpp slurm.cpp)
+target_include_directories(dd_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(dd_calib
+  PUBLIC Eigen3::Eigen
+  PUBLIC PkgConfig::CAIRO
+  PRIVATE tomlplusplus::tomlplusplus hdf5::hdf5)
+
+add_executable(dem-iso apps/dem_iso.cpp)
+target_link_libraries(dem-iso PRIVATE dd_calib CLI11::CLI11)
+
+add_executable(dem-sweep apps/dem_sweep.cpp)
+target_link_libraries(dem-sweep PRIVATE dd_calib CLI11::CLI11)
