@@ -1,0 +1,153 @@
+// The scaled-down draw-down case end to end through dem-run: flow at CED = 0, arching at high CED in the narrow
+// slot, particles never lost or duplicated and mass conserved, identical results for the same seed and thread
+// count, and a killed run resumed from its checkpoint ending exactly like an uninterrupted one.
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <set>
+#include <sys/wait.h>
+
+#include "core/errors.hpp"
+#include "io/h5.hpp"
+
+using namespace dd;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kDir = fs::temp_directory_path() / "dd_drawdown_test";
+const std::string kCase = std::string(DD_SOURCE_DIR) + "/data/cases/small.toml";
+// Shorter flow than the bundled case keeps the suite fast; the flaps open after settling as usual.
+const std::string kCommon = " --threads 2 --quiet --set time.flow_time_s=0.5 --set output.checkpoint_interval_s=0.15";
+
+int dem_run(const std::string& args) {
+  const int status = std::system((std::string(DEM_RUN_EXE) + " " + kCase + kCommon + " " + args + " > " +
+                                  (kDir / "log.txt").string() + " 2>&1").c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : (WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -1);
+}
+
+struct RunData {
+  std::string flow_state;
+  double mass_initial = 0, mass_loss = 0;
+  std::vector<double> t, upper, lower, force;
+  std::vector<std::vector<std::int64_t>> ids;
+  std::vector<std::vector<Vec3>> x, w;
+  double total_mass = 0;
+};
+
+RunData read_run(const std::string& path) {
+  auto f = h5::open_file(path);
+  RunData d;
+  auto s = h5::open_group(f, "summary");
+  d.flow_state = h5::read_attr_string(s, "flow_state");
+  d.mass_initial = h5::read_attr_double(s, "mass_initial_kg");
+  d.mass_loss = h5::read_attr_double(s, "mass_loss_kg");
+  auto lc = h5::open_group(f, "loadcell");
+  d.t = h5::read_doubles(lc, "time_s");
+  d.upper = h5::read_doubles(lc, "mass_upper_kg");
+  d.lower = h5::read_doubles(lc, "mass_lower_kg");
+  d.force = h5::read_doubles(lc, "force_upper_n");
+  auto sg = h5::open_group(f, "snapshots");
+  for (int k = 0; h5::exists(sg, "s00" + std::to_string(k)); ++k) {
+    auto g = h5::open_group(sg, "s00" + std::to_string(k));
+    d.ids.push_back(h5::read_ints(g, "id"));
+    d.x.push_back(h5::read_vec3(g, "position_m"));
+    d.w.push_back(h5::read_vec3(g, "angular_velocity_rad_s"));
+  }
+  return d;
+}
+
+void require_identical(const RunData& a, const RunData& b) {
+  REQUIRE(a.t == b.t);
+  CHECK(a.upper == b.upper);
+  CHECK(a.force == b.force);
+  REQUIRE(a.x.size() == b.x.size());
+  for (std::size_t k = 0; k < a.x.size(); ++k) {
+    CHECK(a.ids[k] == b.ids[k]);
+    CHECK(a.x[k] == b.x[k]);
+    CHECK(a.w[k] == b.w[k]);
+  }
+}
+
+const std::string kPack = (kDir / "pack.h5").string();
+
+/// The reference run, made once for all sections (Catch re-enters the test case for each).
+const RunData& baseline() {
+  static const RunData data = [] {
+    fs::remove_all(kDir);
+    fs::create_directories(kDir);
+    const std::string a = (kDir / "a.h5").string();
+    REQUIRE(dem_run("--out " + a + " --save-packing " + kPack) == kExitOk);
+    return read_run(a);
+  }();
+  return data;
+}
+
+}  // namespace
+
+TEST_CASE("scaled-down draw-down through dem-run", "[drawdown][slow]") {
+  const RunData& ra = baseline();
+  const std::string b = (kDir / "b.h5").string(), c = (kDir / "c.h5").string();
+  const std::string& pack = kPack;
+
+  SECTION("flow at CED = 0 through the wide slot") {
+    CHECK(ra.flow_state == "flow");
+    CHECK(ra.mass_loss > 0.3 * ra.mass_initial);
+  }
+
+  SECTION("no particle lost or duplicated; mass conserved") {
+    REQUIRE(ra.ids.size() >= 3);  // settled, t=0.2, t=0.4, end
+    const std::size_t n = ra.ids.front().size();
+    REQUIRE(n > 1000);
+    for (const auto& ids : ra.ids) {
+      std::set<std::int64_t> unique(ids.begin(), ids.end());
+      CHECK(ids.size() == n);
+      CHECK(unique.size() == n);
+      CHECK(*unique.begin() == 0);
+      CHECK(*unique.rbegin() == static_cast<std::int64_t>(n) - 1);
+    }
+    const double total = ra.upper.front() + ra.lower.front();
+    for (std::size_t k = 0; k < ra.t.size(); ++k) CHECK(ra.upper[k] + ra.lower[k] == Approx(total).epsilon(1e-12));
+    CHECK(ra.mass_initial == Approx(total).epsilon(1e-12));
+  }
+
+  SECTION("load cells feel the weight of the settled bed") {
+    // Before opening, the vertical force on the upper box equals the weight of its content within 2 %.
+    std::size_t k = 0;
+    while (k + 1 < ra.t.size() && ra.t[k + 1] < 0.25) ++k;  // settled by then (settle_min_time 0.2 s)
+    CHECK(ra.force[k] / 9.81 == Approx(ra.upper[k]).epsilon(0.02));
+  }
+
+  SECTION("same seed and threads: identical") {
+    REQUIRE(dem_run("--out " + b) == kExitOk);
+    require_identical(ra, read_run(b));
+  }
+
+  SECTION("a killed run resumed from its checkpoint ends identically") {
+    // Halt (like kill -9) mid-flow, after the checkpoint at 0.45 s and before the end.
+    CHECK(dem_run("--out " + c + " --halt-after-steps 36000") == 137);
+    CHECK(!fs::exists(c));
+    REQUIRE(fs::exists(c + ".ckpt"));
+    REQUIRE(dem_run("--out " + c + " --resume") == kExitOk);
+    CHECK(!fs::exists(c + ".ckpt"));
+    require_identical(ra, read_run(c));
+  }
+
+  SECTION("arching at high CED in the narrow slot, from the saved packing") {
+    REQUIRE(dem_run("--out " + c + " --set apparatus.slot_width_m=0.03 --set contact.ced_j_m3=7e5 --set fill.packing_file=\\\"" +
+                    pack + "\\\"") == kExitOk);
+    const RunData rc = read_run(c);
+    CHECK(rc.flow_state == "arching");
+    CHECK(rc.mass_loss < 0.1 * rc.mass_initial);
+  }
+}
+
+TEST_CASE("run-time guard: an overlap above the limit stops the run with the physics exit code", "[drawdown]") {
+  fs::create_directories(kDir);
+  const std::string out = (kDir / "guard.h5").string();
+  CHECK(dem_run("--out " + out + " --set guards.max_overlap_fraction=0.001") == kExitPhysicsError);
+  auto f = h5::open_file(out);
+  auto s = h5::open_group(f, "summary");
+  CHECK(h5::read_attr_string(s, "status") == "unstable");
+  CHECK_THAT(h5::read_attr_string(s, "message"), Catch::Contains("guards.max_overlap_fraction"));
+}
