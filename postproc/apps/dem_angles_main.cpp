@@ -1,0 +1,216 @@
+// dem-angles: thin CLI over dd_postproc. Parses flags into options, calls the library, maps errors to exit codes
+// (2 bad input or configuration, 4 I/O error, 1 anything else).
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "postproc/batch/measure.hpp"
+#include "postproc/batch/table.hpp"
+#include "postproc/errors.hpp"
+#include "postproc/image/annotate.hpp"
+#include "postproc/image/image_io.hpp"
+#include "postproc/image/render_snapshot.hpp"
+#include "postproc/image/synthetic_photo.hpp"
+#include "postproc/io/atomic_write.hpp"
+#include "postproc/io/case_geometry.hpp"
+#include "postproc/io/liggghts_dump.hpp"
+#include "postproc/io/run_file.hpp"
+
+namespace pp = dd::postproc;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kExitBadInput = 2;
+constexpr int kExitIo = 4;
+
+std::pair<double, double> parse_pair(const std::string& s, const std::string& what) {
+  std::stringstream ss(s);
+  std::string a, b;
+  std::getline(ss, a, ',');
+  std::getline(ss, b, ',');
+  try {
+    const double x = std::stod(a);
+    return {x, b.empty() ? x : std::stod(b)};
+  } catch (const std::exception&) {
+    throw pp::InputError(what, "expected NUMBER or NUMBER,NUMBER, got '" + s + "'");
+  }
+}
+
+pp::Particles load_particles(const std::string& path, const std::string& snapshot, dd::ApparatusGeometry* geo) {
+  if (pp::looks_like_hdf5(path)) {
+    pp::RunSnapshot s = pp::read_run_file(path, snapshot);
+    if (geo) *geo = s.geometry;
+    return s.particles;
+  }
+  if (!fs::exists(path)) throw pp::IoError(path, "no such file");
+  return pp::read_liggghts_dump(path, snapshot.empty() ? -1 : std::stol(snapshot)).particles;
+}
+
+struct Common {
+  std::string case_path, calib_path, snapshot, fit_range = "0.2,0.8";
+  double opening_mm = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"dem-angles: shear angle and angle of repose of the draw-down test from particle snapshots "
+               "(HDF5 run files, LIGGGHTS dumps) and photos; drum and ROI surface angles for other rigs"};
+  std::vector<std::string> inputs;
+  pp::MeasureOptions mo;
+  Common co;
+  std::string out_dir, csv, json, annotate, mode = "drawdown";
+  bool keep_going = false;
+  app.add_option("inputs", inputs, "run files (.h5), LIGGGHTS dumps, photos (.png .jpg .bmp) or folders of them");
+  app.add_option("--case", co.case_path, "case file (TOML) whose [apparatus] table gives the geometry");
+  app.add_option("--calib", co.calib_path, "photo calibration file (TOML, docs/angles.md)");
+  app.add_option("--snapshot", co.snapshot, "run file: snapshot name or label (default /snapshots@final); dump: timestep");
+  app.add_option("--fit-range", co.fit_range, "fitted part of the heap/crater height, fractions LO,HI", true);
+  app.add_option("--opening-mm", co.opening_mm, "slot width in mm (photos; default from the file name '<N>mm', "
+                 "the calibration's [apparatus] or the case)");
+  app.add_option("--mode", mode, "drawdown | drum | roi", true)->check(CLI::IsMember({"drawdown", "drum", "roi"}));
+  app.add_option("--roi", mo.roi, "roi mode: circle:CX,CY,R or poly:X1,Y1,X2,Y2,X3,Y3,... (pixels)");
+  app.add_option("--out-dir", out_dir, "write annotated PNGs and angles.csv/angles.json here");
+  app.add_option("--csv", csv, "table CSV (a row per file and side); FILE_by_opening.csv gets the aggregate");
+  app.add_option("--json", json, "table and aggregate as JSON");
+  app.add_option("--annotate", annotate, "annotated PNG (single input)");
+  app.add_flag("--keep-going", keep_going, "skip inputs that fail (reported on stderr) instead of stopping");
+
+  auto* synth = app.add_subcommand("synth-photo", "render a synthetic draw-down photo with known angles");
+  std::string s_shear = "78.57", s_aor = "28.7", s_out, s_calib_out;
+  double s_heap_mm = 120;
+  unsigned s_seed = 1;
+  synth->add_option("--shear", s_shear, "shear angle(s) deg: BOTH or LEFT,RIGHT", true);
+  synth->add_option("--aor", s_aor, "angle(s) of repose deg: BOTH or LEFT,RIGHT", true);
+  synth->add_option("--heap-mm", s_heap_mm, "heap crest above the lower floor, mm", true);
+  synth->add_option("--seed", s_seed, "random seed", true);
+  synth->add_option("--out", s_out, "photo (.jpg or .png)")->required();
+  synth->add_option("--calib-out", s_calib_out, "calibration TOML of the photo")->required();
+
+  auto* render = app.add_subcommand("render", "render a particle snapshot as a photo through the calibration's camera");
+  std::string r_in, r_out, r_calib_out;
+  render->add_option("input", r_in, "run file or dump")->required();
+  render->add_option("--out", r_out, "image (.png)")->required();
+  render->add_option("--calib-out", r_calib_out, "calibration TOML valid for the rendered image");
+
+  auto* fig8 = app.add_subcommand("fig8", "paper Figure 8: photo and simulation side by side with fitted lines");
+  std::string f_photo, f_sim, f_out;
+  fig8->add_option("--photo", f_photo, "experiment photo")->required();
+  fig8->add_option("--sim", f_sim, "simulation run file or dump")->required();
+  fig8->add_option("--out", f_out, "output PNG")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : kExitBadInput;
+  }
+
+  int worst = 0;
+  try {
+    const auto [lo, hi] = parse_pair(co.fit_range, "--fit-range");
+    mo.photo.fit.range_lo = lo;
+    mo.photo.fit.range_hi = hi;
+    mo.photo.fit.validate();
+    mo.case_path = co.case_path;
+    mo.calib_path = co.calib_path;
+    mo.snapshot = co.snapshot;
+    if (co.opening_mm > 0) mo.opening_mm = co.opening_mm;
+    mo.mode = mode == "drum" ? pp::Mode::drum : mode == "roi" ? pp::Mode::roi : pp::Mode::drawdown;
+    if (mo.mode == pp::Mode::roi && mo.roi.empty()) throw pp::InputError("--roi", "roi mode needs --roi");
+
+    if (*synth) {
+      pp::SyntheticScene sc;
+      if (!co.case_path.empty()) sc.geometry = pp::load_case_geometry(co.case_path);
+      if (co.opening_mm > 0) sc.geometry.slot_width_m = 1e-3 * co.opening_mm;
+      std::tie(sc.shear_left_deg, sc.shear_right_deg) = parse_pair(s_shear, "--shear");
+      std::tie(sc.aor_left_deg, sc.aor_right_deg) = parse_pair(s_aor, "--aor");
+      sc.heap_height_m = 1e-3 * s_heap_mm;
+      pp::SyntheticPhotoOptions po;
+      po.seed = s_seed;
+      const pp::SyntheticPhoto ph = pp::render_synthetic_photo(sc, po);
+      pp::save_calibration(s_calib_out, ph.calibration);
+      pp::save_image(s_out, ph.image, 95);
+      std::cout << "wrote " << s_out << " and " << s_calib_out << "\n";
+      return 0;
+    }
+    if (*render) {
+      dd::ApparatusGeometry g;
+      const pp::Particles p = load_particles(r_in, co.snapshot, &g);
+      if (!co.case_path.empty()) g = pp::load_case_geometry(co.case_path);
+      pp::Calibration used;
+      const pp::Calibration cam = co.calib_path.empty() ? pp::Calibration{} : pp::load_calibration(co.calib_path);
+      const cv::Mat img = pp::render_snapshot(p, g, co.calib_path.empty() ? nullptr : &cam, {}, &used);
+      used.geometry = g;
+      pp::save_image(r_out, img);
+      if (!r_calib_out.empty()) pp::save_calibration(r_calib_out, used);
+      std::cout << "wrote " << r_out << "\n";
+      return 0;
+    }
+    if (*fig8) {
+      if (co.calib_path.empty()) throw pp::InputError("fig8", "needs --calib for the photo (also the sim camera)");
+      const pp::Calibration cal = pp::load_calibration(co.calib_path);
+      dd::ApparatusGeometry g = cal.geometry.value_or(dd::ApparatusGeometry{});
+      if (!co.case_path.empty()) g = pp::load_case_geometry(co.case_path);
+      if (co.opening_mm > 0) g.slot_width_m = 1e-3 * co.opening_mm;
+      const cv::Mat photo = pp::load_image(f_photo);
+      const pp::PhotoMeasurement pm = pp::measure_photo(photo, cal, g, mo.photo, f_photo);
+      dd::ApparatusGeometry sim_g = g;
+      const pp::Particles p = load_particles(f_sim, co.snapshot, pp::looks_like_hdf5(f_sim) ? &sim_g : nullptr);
+      const cv::Mat sim = pp::render_snapshot(p, sim_g, &cal, photo.size(), nullptr);
+      const pp::PhotoMeasurement sm = pp::measure_photo(sim, cal, sim_g, mo.photo, f_sim);
+      const cv::Mat fig = pp::side_by_side(pp::annotate_drawdown(photo, cal, pm.angles, "experiment"), "experiment: " + fs::path(f_photo).filename().string(),
+                                           pp::annotate_drawdown(sim, cal, sm.angles, "simulation"), "simulation: " + fs::path(f_sim).filename().string());
+      pp::save_image(f_out, fig);
+      std::cout << "wrote " << f_out << "\n";
+      return 0;
+    }
+
+    if (inputs.empty()) throw pp::InputError("dem-angles", "no inputs given (see --help)");
+    const std::vector<std::string> files = pp::expand_inputs(inputs);
+    if (files.empty()) throw pp::InputError(inputs.front(), "no run files, dumps or images found");
+    if (!annotate.empty() && files.size() > 1) throw pp::InputError("--annotate", "one input only; use --out-dir for many");
+    if (!out_dir.empty()) {
+      std::error_code ec;
+      fs::create_directories(out_dir, ec);
+      if (ec) throw pp::IoError(out_dir, "cannot create output folder");
+      if (csv.empty()) csv = (fs::path(out_dir) / "angles.csv").string();
+      if (json.empty()) json = (fs::path(out_dir) / "angles.json").string();
+    }
+    std::vector<pp::ResultRow> rows;
+    for (const auto& f : files) {
+      pp::MeasureOptions o = mo;
+      if (!annotate.empty()) o.annotate_path = annotate;
+      else if (!out_dir.empty()) o.annotate_path = (fs::path(out_dir) / (fs::path(f).stem().string() + "_annotated.png")).string();
+      try {
+        const auto r = pp::measure_file(f, o);
+        rows.insert(rows.end(), r.begin(), r.end());
+      } catch (const pp::Error& e) {
+        if (!keep_going) throw;
+        std::cerr << "dem-angles: skipped: " << e.what() << "\n";
+        worst = std::max(worst, dynamic_cast<const pp::IoError*>(&e) ? kExitIo : kExitBadInput);
+      }
+    }
+    const auto agg = pp::aggregate_by_opening(rows);
+    if (!csv.empty()) {
+      pp::write_text_atomic(csv, pp::rows_to_csv(rows));
+      const fs::path c(csv);
+      pp::write_text_atomic((c.parent_path() / (c.stem().string() + "_by_opening.csv")).string(), pp::aggregate_to_csv(agg));
+    }
+    if (!json.empty()) pp::write_text_atomic(json, pp::to_json(rows, agg));
+    std::cout << pp::to_console(rows, agg);
+  } catch (const pp::IoError& e) {
+    std::cerr << "dem-angles: I/O error: " << e.what() << "\n";
+    return kExitIo;
+  } catch (const pp::Error& e) {
+    std::cerr << "dem-angles: bad input: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "dem-angles: error: " << e.what() << "\n";
+    return 1;
+  }
+  return worst;
+}

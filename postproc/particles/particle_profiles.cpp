@@ -1,0 +1,136 @@
+#include "postproc/particles/particle_profiles.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <sstream>
+#include <unordered_map>
+
+#include "postproc/errors.hpp"
+
+namespace dd::postproc {
+
+namespace {
+
+/// Marks particles with no other centre within `reach` (uniform hash grid, cell = reach).
+std::vector<char> isolated_flags(const Particles& p, double reach) {
+  auto key = [reach](const Eigen::Vector3d& x) {
+    return std::array<long, 3>{static_cast<long>(std::floor(x.x() / reach)),
+                               static_cast<long>(std::floor(x.y() / reach)),
+                               static_cast<long>(std::floor(x.z() / reach))};
+  };
+  auto hash = [](const std::array<long, 3>& k) {
+    return (static_cast<std::size_t>(k[0]) * 73856093u) ^ (static_cast<std::size_t>(k[1]) * 19349663u) ^
+           (static_cast<std::size_t>(k[2]) * 83492791u);
+  };
+  std::unordered_map<std::size_t, std::vector<std::size_t>> grid;
+  grid.reserve(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) grid[hash(key(p.position_m[i]))].push_back(i);
+  std::vector<char> iso(p.size(), 1);
+  const double r2 = reach * reach;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto k = key(p.position_m[i]);
+    for (long dx = -1; dx <= 1 && iso[i]; ++dx)
+      for (long dy = -1; dy <= 1 && iso[i]; ++dy)
+        for (long dz = -1; dz <= 1 && iso[i]; ++dz) {
+          auto it = grid.find(hash({k[0] + dx, k[1] + dy, k[2] + dz}));
+          if (it == grid.end()) continue;
+          for (std::size_t j : it->second) {
+            if (j != i && (p.position_m[j] - p.position_m[i]).squaredNorm() < r2) {
+              iso[i] = 0;
+              break;
+            }
+          }
+        }
+  }
+  return iso;
+}
+
+/// One banded extreme: per slice (y) and band (along b) the maximum of `value`; mean over the slices.
+/// `empty_value` (if finite) stands in for a slice with no particle in the band; otherwise such slices are
+/// ignored, and a band needs at least half of the slices.
+struct Candidate {
+  double b, y, value;
+};
+std::vector<Eigen::Vector2d> banded_extreme(const std::vector<Candidate>& cands, double b0, double b1,
+                                            double band, double y0, double y1, double slice,
+                                            double empty_value) {
+  const int nb = std::max(1, static_cast<int>(std::floor((b1 - b0) / band)));
+  const int ns = std::max(1, static_cast<int>(std::round((y1 - y0) / slice)));
+  const double bw = (b1 - b0) / nb, sw = (y1 - y0) / ns;
+  std::vector<double> best(static_cast<std::size_t>(nb * ns), -1e300);
+  for (const auto& c : cands) {
+    const int ib = static_cast<int>(std::floor((c.b - b0) / bw));
+    const int is = std::clamp(static_cast<int>(std::floor((c.y - y0) / sw)), 0, ns - 1);
+    if (ib < 0 || ib >= nb) continue;
+    double& cell = best[static_cast<std::size_t>(ib * ns + is)];
+    cell = std::max(cell, c.value);
+  }
+  std::vector<Eigen::Vector2d> out;
+  for (int ib = 0; ib < nb; ++ib) {
+    double sum = 0;
+    int n = 0;
+    for (int is = 0; is < ns; ++is) {
+      double v = best[static_cast<std::size_t>(ib * ns + is)];
+      if (v < -1e299) {
+        if (!std::isfinite(empty_value)) continue;
+        v = empty_value;
+      }
+      sum += v;
+      ++n;
+    }
+    if (n == 0 || 2 * n < ns) continue;
+    out.emplace_back(b0 + (ib + 0.5) * bw, sum / n);
+  }
+  return out;
+}
+
+}  // namespace
+
+void BandOptions::validate() const {
+  std::ostringstream bad;
+  if (!(band_width_diameters > 0.0)) bad << "band_width_diameters = " << band_width_diameters << " must be > 0";
+  else if (!(isolation_diameters > 0.0)) bad << "isolation_diameters = " << isolation_diameters << " must be > 0";
+  else if (!(slice_thickness_diameters > 0.0))
+    bad << "slice_thickness_diameters = " << slice_thickness_diameters << " must be > 0";
+  if (!bad.str().empty()) throw InputError("options", bad.str());
+}
+
+DrawdownProfiles profiles_from_particles(const Particles& p, const ApparatusGeometry& g, const BandOptions& opt) {
+  opt.validate();
+  if (p.size() == 0) throw InputError(p.source, "snapshot holds no particles");
+  std::vector<double> radii = p.radius_m;
+  std::nth_element(radii.begin(), radii.begin() + static_cast<long>(radii.size() / 2), radii.end());
+  const double d = 2.0 * radii[radii.size() / 2];
+  if (!(d > 0.0)) throw InputError(p.source, "particle radii must be > 0 m");
+  const std::vector<char> iso = isolated_flags(p, opt.isolation_diameters * d);
+  const double band = opt.band_width_diameters * d, slice = opt.slice_thickness_diameters * d;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+
+  std::vector<Candidate> tops, left, right, heap;
+  const double hw = 0.5 * g.upper_width_m, hd = 0.5 * g.upper_depth_m;
+  const double lw = 0.5 * g.lower_width_m, ld = 0.5 * g.lower_depth_m;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (iso[i]) continue;
+    const Eigen::Vector3d& x = p.position_m[i];
+    const double r = p.radius_m[i];
+    if (x.z() > 0.0 && std::abs(x.x()) < hw && std::abs(x.y()) < hd) {
+      tops.push_back({x.x(), x.y(), x.z() + r});
+      if (x.x() < 0.0) left.push_back({x.z(), x.y(), x.x() + r});
+      else right.push_back({x.z(), x.y(), -(x.x() - r)});
+    } else if (x.z() < 0.0 && x.z() > g.lower_floor_z_m() && std::abs(x.x()) < lw && std::abs(x.y()) < ld) {
+      heap.push_back({x.x(), x.y(), x.z() + r});
+    }
+  }
+  DrawdownProfiles out;
+  out.resolution_m = band;
+  out.upper_tops = banded_extreme(tops, -hw, hw, band, -hd, hd, slice, nan);
+  const double top_z = g.upper_height_m;
+  for (auto& q : banded_extreme(left, 0.0, top_z, band, -hd, hd, slice, nan)) out.crater_left.emplace_back(q.y(), q.x());
+  for (auto& q : banded_extreme(right, 0.0, top_z, band, -hd, hd, slice, nan))
+    out.crater_right.emplace_back(-q.y(), q.x());
+  out.heap = banded_extreme(heap, -lw, lw, band, -ld, ld, slice, g.lower_floor_z_m());
+  return out;
+}
+
+}  // namespace dd::postproc
