@@ -59,6 +59,7 @@ struct Common {
 int main(int argc, char** argv) {
   CLI::App app{"dem-angles: shear angle and angle of repose of the draw-down test from particle snapshots "
                "(HDF5 run files, LIGGGHTS dumps) and photos; drum and ROI surface angles for other rigs"};
+  app.fallthrough();  // --case, --calib, --opening-mm ... also after a subcommand
   std::vector<std::string> inputs;
   pp::MeasureOptions mo;
   Common co;
@@ -68,10 +69,10 @@ int main(int argc, char** argv) {
   app.add_option("--case", co.case_path, "case file (TOML) whose [apparatus] table gives the geometry");
   app.add_option("--calib", co.calib_path, "photo calibration file (TOML, docs/angles.md)");
   app.add_option("--snapshot", co.snapshot, "run file: snapshot name or label (default /snapshots@final); dump: timestep");
-  app.add_option("--fit-range", co.fit_range, "fitted part of the heap/crater height, fractions LO,HI", true);
+  app.add_option("--fit-range", co.fit_range, "fitted part of the heap/crater height, fractions LO,HI")->capture_default_str();
   app.add_option("--opening-mm", co.opening_mm, "slot width in mm (photos; default from the file name '<N>mm', "
                  "the calibration's [apparatus] or the case)");
-  app.add_option("--mode", mode, "drawdown | drum | roi", true)->check(CLI::IsMember({"drawdown", "drum", "roi"}));
+  app.add_option("--mode", mode, "drawdown | drum | roi")->capture_default_str()->check(CLI::IsMember({"drawdown", "drum", "roi"}));
   app.add_option("--roi", mo.roi, "roi mode: circle:CX,CY,R or poly:X1,Y1,X2,Y2,X3,Y3,... (pixels)");
   app.add_option("--out-dir", out_dir, "write annotated PNGs and angles.csv/angles.json here");
   app.add_option("--csv", csv, "table CSV (a row per file and side); FILE_by_opening.csv gets the aggregate");
@@ -83,10 +84,10 @@ int main(int argc, char** argv) {
   std::string s_shear = "78.57", s_aor = "28.7", s_out, s_calib_out;
   double s_heap_mm = 120;
   unsigned s_seed = 1;
-  synth->add_option("--shear", s_shear, "shear angle(s) deg: BOTH or LEFT,RIGHT", true);
-  synth->add_option("--aor", s_aor, "angle(s) of repose deg: BOTH or LEFT,RIGHT", true);
-  synth->add_option("--heap-mm", s_heap_mm, "heap crest above the lower floor, mm", true);
-  synth->add_option("--seed", s_seed, "random seed", true);
+  synth->add_option("--shear", s_shear, "shear angle(s) deg: BOTH or LEFT,RIGHT")->capture_default_str();
+  synth->add_option("--aor", s_aor, "angle(s) of repose deg: BOTH or LEFT,RIGHT")->capture_default_str();
+  synth->add_option("--heap-mm", s_heap_mm, "heap crest above the lower floor, mm")->capture_default_str();
+  synth->add_option("--seed", s_seed, "random seed")->capture_default_str();
   synth->add_option("--out", s_out, "photo (.jpg or .png)")->required();
   synth->add_option("--calib-out", s_calib_out, "calibration TOML of the photo")->required();
 

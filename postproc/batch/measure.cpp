@@ -139,3 +139,13 @@ std::vector<ResultRow> measure_file(const std::string& path, const MeasureOption
 }
 
 }  // namespace dd::postproc
+
+namespace dd::postproc {
+
+DrawdownAngles measure_run_angles(const std::string& run_h5, const std::string& snapshot, const FitOptions& fit,
+                                  const BandOptions& bands) {
+  const RunSnapshot s = read_run_file(run_h5, snapshot);
+  return fit_drawdown(profiles_from_particles(s.particles, s.geometry, bands), s.geometry, fit);
+}
+
+}  // namespace dd::postproc

@@ -54,3 +54,12 @@ std::vector<ResultRow> measure_file(const std::string& path, const MeasureOption
 std::vector<std::string> expand_inputs(const std::vector<std::string>& paths);
 
 }  // namespace dd::postproc
+
+namespace dd::postproc {
+
+/// Angles of one snapshot of a run file (default: /snapshots@final) with the default options; the entry point for
+/// other tools (e.g. calib's angles bridge).
+DrawdownAngles measure_run_angles(const std::string& run_h5, const std::string& snapshot = "",
+                                  const FitOptions& fit = {}, const BandOptions& bands = {});
+
+}  // namespace dd::postproc

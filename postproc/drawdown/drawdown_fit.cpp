@@ -19,23 +19,26 @@ LineFit do_fit(const std::vector<double>& u, const std::vector<double>& v, doubl
 }
 
 /// Crater wall: fit x = a z + b to the points of one side within the fitted height range.
+/// Crater depth: wall top (highest surface on the side) minus the lowest surface next to the slot (0 if the
+/// slot region holds no material at all, as after free flow).
 SideAngle fit_crater_side(const std::vector<Eigen::Vector2d>& wall, const std::vector<Eigen::Vector2d>& tops,
-                          Side side, double resolution_m, const FitOptions& opt) {
+                          Side side, double resolution_m, const ApparatusGeometry& geo, const FitOptions& opt) {
   SideAngle out;
   out.quantity = Quantity::shear;
   out.side = side;
+  const double half_slot = 0.5 * geo.slot_width_m;
+  const double near_slot = half_slot + std::max(3.0 * resolution_m, 0.1 * (0.5 * geo.upper_width_m - half_slot));
   double top = -1e300, bottom = 1e300;
   for (const auto& p : tops) {
     const bool on_side = side == Side::left ? p.x() < 0.0 : p.x() > 0.0;
-    if (!on_side) continue;
-    top = std::max(top, p.y());
-    bottom = std::min(bottom, p.y());
+    if (on_side) top = std::max(top, p.y());
+    if (std::abs(p.x()) <= near_slot) bottom = std::min(bottom, p.y());
   }
   if (top < -1e299 || wall.empty()) {
     out.flag = "no_crater";
     return out;
   }
-  bottom = std::max(0.0, bottom);
+  bottom = std::clamp(bottom, 0.0, top);
   const double depth = top - bottom;
   if (depth < opt.min_crater_depth_fraction * top) {
     out.flag = "no_crater";
@@ -129,8 +132,8 @@ const SideAngle& DrawdownAngles::get(Quantity q, Side s) const {
 DrawdownAngles fit_drawdown(const DrawdownProfiles& prof, const ApparatusGeometry& geo, const FitOptions& opt) {
   opt.validate();
   DrawdownAngles out;
-  out.sides.push_back(fit_crater_side(prof.crater_left, prof.upper_tops, Side::left, prof.resolution_m, opt));
-  out.sides.push_back(fit_crater_side(prof.crater_right, prof.upper_tops, Side::right, prof.resolution_m, opt));
+  out.sides.push_back(fit_crater_side(prof.crater_left, prof.upper_tops, Side::left, prof.resolution_m, geo, opt));
+  out.sides.push_back(fit_crater_side(prof.crater_right, prof.upper_tops, Side::right, prof.resolution_m, geo, opt));
 
   const double floor_z = geo.lower_floor_z_m();
   double crest_z = floor_z;

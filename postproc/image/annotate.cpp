@@ -33,7 +33,7 @@ cv::Mat annotate_drawdown(const cv::Mat& photo, const Calibration& cal, const Dr
     const char* q = a.quantity == Quantity::shear ? "shear" : "AOR";
     const char s = a.side == Side::left ? 'L' : 'R';
     if (a.valid()) {
-      std::snprintf(text, sizeof text, "%s %c %.1f +- %.1f deg%s%s", q, s, a.angle_deg, a.uncertainty_deg,
+      std::snprintf(text, sizeof text, "%s %c %.1f +- %.2f deg%s%s", q, s, a.angle_deg, a.uncertainty_deg,
                     a.flag.empty() ? "" : " ", a.flag.c_str());
       if (a.n_points > 0) {
         const Eigen::Vector2d d = a.segment_b_m - a.segment_a_m;

@@ -226,7 +226,7 @@ void write_run_file(const std::string& path, const ApparatusGeometry& geometry,
     H5Handle snaps(H5Gcreate2(f.get(), "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
     std::string last;
     for (std::size_t i = 0; i < snapshots.size(); ++i) {
-      char name[16];
+      char name[32];
       std::snprintf(name, sizeof name, "s%03zu", i);
       last = name;
       const auto& s = snapshots[i];

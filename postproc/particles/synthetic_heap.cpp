@@ -11,7 +11,7 @@ Particles synthetic_heap(const SyntheticScene& sc, double radius_m, unsigned see
   cv::RNG rng(seed);
   Particles p;
   p.source = "synthetic heap";
-  const double d = 2.0 * radius_m, jit = 0.15 * d;
+  const double d = 2.0 * radius_m, jit = 0.5 * d;
   auto fill = [&](double half_w, double half_d, double z_lo, double z_hi, auto top_of) {
     for (double x = -half_w + radius_m; x <= half_w - radius_m; x += d)
       for (double y = -half_d + radius_m; y <= half_d - radius_m; y += d)

@@ -109,7 +109,7 @@ cv::Mat annotate_surface(const cv::Mat& bgr, const SurfaceAngle& a, const std::s
   const cv::Point2d d = a.segment_b - a.segment_a;
   cv::line(out, a.segment_a - 0.5 * d, a.segment_b + 0.5 * d, cv::Scalar(255, 200, 40), 2, cv::LINE_AA);
   char text[96];
-  std::snprintf(text, sizeof text, "%.1f +- %.1f deg (R2 %.3f, n %zu)", a.angle_deg, a.uncertainty_deg, a.r2, a.n_points);
+  std::snprintf(text, sizeof text, "%.2f +- %.2f deg (R2 %.3f, n %zu)", a.angle_deg, a.uncertainty_deg, a.r2, a.n_points);
   put_label(out, title, cv::Point(8, static_cast<int>(24 * scale)), 0.7 * scale, cv::Scalar(255, 255, 255));
   put_label(out, text, cv::Point(8, static_cast<int>(50 * scale)), 0.7 * scale, cv::Scalar(255, 200, 40));
   return out;
