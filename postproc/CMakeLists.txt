@@ -27,17 +27,9 @@ add_library(dd_postproc STATIC
   batch/measure.cpp
   batch/table.cpp
 )
-# The solver's case-file parser once it exists on this branch; a temporary stand-in until then.
-if(TARGET dd_solver AND EXISTS ${PROJECT_SOURCE_DIR}/solver/case/case_file.hpp)
-  target_link_libraries(dd_postproc PUBLIC dd_solver)
-  target_compile_definitions(dd_postproc PUBLIC DD_HAVE_SOLVER_CASE)
-else()
-  target_sources(dd_postproc PRIVATE io/case_geometry_fallback.cpp)
-  target_link_libraries(dd_postproc PRIVATE tomlplusplus::tomlplusplus)
-endif()
 target_include_directories(dd_postproc PUBLIC ${PROJECT_SOURCE_DIR} ${DD_OPENCV_INCLUDE} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(dd_postproc
-  PUBLIC Eigen3::Eigen ${DD_OPENCV_CORE} ${DD_OPENCV_IMGPROC}
+  PUBLIC dd_solver Eigen3::Eigen ${DD_OPENCV_CORE} ${DD_OPENCV_IMGPROC}
   PRIVATE ${DD_OPENCV_IMGCODECS} ${DD_OPENCV_CALIB3D} ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus)
 target_compile_definitions(dd_postproc PRIVATE ${HDF5_C_DEFINITIONS})
 

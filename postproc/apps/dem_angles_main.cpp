@@ -17,6 +17,7 @@
 #include "postproc/io/case_geometry.hpp"
 #include "postproc/io/liggghts_dump.hpp"
 #include "postproc/io/run_file.hpp"
+#include "postproc/particles/synthetic_heap.hpp"
 
 namespace pp = dd::postproc;
 namespace fs = std::filesystem;
@@ -91,6 +92,15 @@ int main(int argc, char** argv) {
   synth->add_option("--out", s_out, "photo (.jpg or .png)")->required();
   synth->add_option("--calib-out", s_calib_out, "calibration TOML of the photo")->required();
 
+  auto* sheap = app.add_subcommand("synth-heap", "write a synthetic particle snapshot with known angles (run file, dump)");
+  std::string h_shear = "78.57", h_aor = "28.7", h_out, h_dump;
+  double h_radius_mm = 3.0;
+  sheap->add_option("--shear", h_shear, "shear angle(s) deg: BOTH or LEFT,RIGHT")->capture_default_str();
+  sheap->add_option("--aor", h_aor, "angle(s) of repose deg: BOTH or LEFT,RIGHT")->capture_default_str();
+  sheap->add_option("--radius-mm", h_radius_mm, "particle radius, mm")->capture_default_str();
+  sheap->add_option("--out", h_out, "run file (.h5)")->required();
+  sheap->add_option("--dump", h_dump, "also a LIGGGHTS dump of the same particles");
+
   auto* render = app.add_subcommand("render", "render a particle snapshot as a photo through the calibration's camera");
   std::string r_in, r_out, r_calib_out;
   render->add_option("input", r_in, "run file or dump")->required();
@@ -136,6 +146,18 @@ int main(int argc, char** argv) {
       pp::save_calibration(s_calib_out, ph.calibration);
       pp::save_image(s_out, ph.image, 95);
       std::cout << "wrote " << s_out << " and " << s_calib_out << "\n";
+      return 0;
+    }
+    if (*sheap) {
+      pp::SyntheticScene sc;
+      if (!co.case_path.empty()) sc.geometry = pp::load_case_geometry(co.case_path);
+      if (co.opening_mm > 0) sc.geometry.slot_width_m = 1e-3 * co.opening_mm;
+      std::tie(sc.shear_left_deg, sc.shear_right_deg) = parse_pair(h_shear, "--shear");
+      std::tie(sc.aor_left_deg, sc.aor_right_deg) = parse_pair(h_aor, "--aor");
+      const pp::Particles p = pp::synthetic_heap(sc, 1e-3 * h_radius_mm, 1);
+      pp::write_run_file(h_out, sc.geometry, {{"end", 0.0, p}}, 0.0, "flow");
+      if (!h_dump.empty()) pp::write_liggghts_dump(h_dump, p, 0);
+      std::cout << "wrote " << h_out << " (" << p.size() << " particles)\n";
       return 0;
     }
     if (*render) {

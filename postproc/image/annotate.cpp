@@ -20,7 +20,7 @@ void put_label(cv::Mat& img, const std::string& text, cv::Point at, double scale
 cv::Mat annotate_drawdown(const cv::Mat& photo, const Calibration& cal, const DrawdownAngles& angles,
                           const std::string& title) {
   cv::Mat out = photo.clone();
-  const double scale = std::max(0.4, out.cols / 1600.0);
+  const double scale = std::max(0.5, out.cols / 1000.0);
   auto px = [&](const Eigen::Vector2d& m) {
     const cv::Point2d p = cal.to_pixel({1000.0 * m.x(), 1000.0 * m.y()});
     return cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
@@ -44,8 +44,8 @@ cv::Mat annotate_drawdown(const cv::Mat& photo, const Calibration& cal, const Dr
       std::snprintf(text, sizeof text, "%s %c n/a (%s)", q, s, a.flag.c_str());
     }
     const int x = a.side == Side::left ? static_cast<int>(10 * scale) : out.cols / 2 + static_cast<int>(10 * scale);
-    const int y = static_cast<int>((a.quantity == Quantity::shear ? 60 : 95) * scale * 1.4);
-    put_label(out, text, cv::Point(x, y), 0.9 * scale, colour);
+    const int y = static_cast<int>((a.quantity == Quantity::shear ? 60 : 92) * scale);
+    put_label(out, text, cv::Point(x, y), 0.75 * scale, colour);
     ++label_row;
   }
   put_label(out, title, cv::Point(static_cast<int>(10 * scale), static_cast<int>(30 * scale)), 0.9 * scale,

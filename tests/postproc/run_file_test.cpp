@@ -62,3 +62,16 @@ TEST_CASE("run file errors: missing file is I/O, not HDF5 or truncated is bad in
   test::write_file(dir + "/cut.h5", bytes.substr(0, bytes.size() / 2));
   CHECK_THROWS_AS(read_run_file(dir + "/cut.h5"), InputError);
 }
+
+#include "postproc/io/case_geometry.hpp"
+
+TEST_CASE("geometry from a case file (solver parser) with postproc error types", "[postproc][case]") {
+  const dd::ApparatusGeometry g = load_case_geometry(std::string(DD_SOURCE_DIR) + "/data/cases/small.toml");
+  CHECK(g.slot_width_m > 0.0);
+  CHECK(g.upper_width_m > g.slot_width_m);
+  const std::string dir = test::fresh_dir("case_bad");
+  CHECK_THROWS_AS(load_case_geometry(dir + "/none.toml"), IoError);
+  test::write_file(dir + "/bad.toml", "[apparatus\n");
+  CHECK_THROWS_WITH(load_case_geometry(dir + "/bad.toml"), Catch::Contains("bad.toml"));
+  CHECK_THROWS_AS(load_case_geometry(dir + "/bad.toml"), InputError);
+}
