@@ -11,14 +11,14 @@ namespace dd {
 void CellGrid::init(const DomainBox& box, double cell_size_m) {
   lo = box.lo;
   const Vec3 ext = box.hi - box.lo;
-  // Cap the cell count: huge empty domains get bigger cells, which stays correct (edge >= cutoff).
+  // Cap the cell count: huge boxes get bigger cells, which stays correct (edge >= cutoff).
   cell_m = cell_size_m;
   for (;;) {
     nx = std::max(1, static_cast<int>(std::floor(ext.x() / cell_m)));
     ny = std::max(1, static_cast<int>(std::floor(ext.y() / cell_m)));
     nz = std::max(1, static_cast<int>(std::floor(ext.z() / cell_m)));
-    if (cell_count() <= 16'000'000) break;
-    cell_m *= 1.5;
+    if (cell_count() <= 4'000'000) break;
+    cell_m *= 1.25;
   }
   // Stretch cells to fill the box exactly; they only grow.
   cell_m = std::max({ext.x() / nx, ext.y() / ny, ext.z() / nz});
@@ -53,14 +53,22 @@ contact::ContactHistory find_old(const NeighborList& old, std::int32_t a, std::i
 
 }  // namespace
 
-void rebuild_neighbor_list(Particles& p, NeighborList& list, const CellGrid& grid, const DomainBox& domain,
+void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m, const DomainBox& domain,
                            double skin_m, int threads) {
   const std::size_t n = p.size();
-  std::vector<std::int32_t> cell(n);
+  // Cells cover only the particles' bounding box, so a large, mostly empty domain costs nothing.
+  DomainBox bounds{Vec3::Constant(1e300), Vec3::Constant(-1e300)};
   for (std::size_t i = 0; i < n; ++i) {
     if (!domain.contains(p.x[i])) lost_particle(p, i, domain);  // also catches NaN
-    cell[i] = grid.cell_of(p.x[i]);
+    bounds.lo = bounds.lo.cwiseMin(p.x[i]);
+    bounds.hi = bounds.hi.cwiseMax(p.x[i]);
   }
+  if (n == 0) bounds = domain;
+  bounds.hi += Vec3::Constant(1e-9 + 1e-9 * cell_size_m);
+  CellGrid grid;
+  grid.init(bounds, cell_size_m);
+  std::vector<std::int32_t> cell(n);
+  for (std::size_t i = 0; i < n; ++i) cell[i] = grid.cell_of(p.x[i]);
   // Counting sort by cell: neighbours in space become neighbours in memory.
   const auto ncell = static_cast<std::size_t>(grid.cell_count());
   std::vector<std::int32_t> start(ncell + 1, 0);

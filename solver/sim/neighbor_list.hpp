@@ -29,7 +29,8 @@ struct NeighborList {
 
 /// Sorts the particles by cell, builds the list for cutoff r_i + r_j + skin, and carries the history of
 /// the old list over by particle identity. Throws PhysicsError if a particle is outside the domain.
-void rebuild_neighbor_list(Particles& p, NeighborList& list, const CellGrid& grid, const DomainBox& domain,
+/// Cells of edge >= `cell_size_m` (the largest interaction distance) are laid over the particles' bounding box.
+void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m, const DomainBox& domain,
                            double skin_m, int threads);
 
 }  // namespace dd

@@ -46,7 +46,7 @@ void Simulation::init() {
     if (w.material < 0 || w.material >= static_cast<int>(setup_.wall_materials.size()))
       throw ConfigError("wall '" + w.name + "' names wall material " + std::to_string(w.material) +
                         " but only " + std::to_string(setup_.wall_materials.size()) + " are defined");
-  grid_.init(setup_.domain, 2.0 * max_radius_ + setup_.skin_m);
+  cell_size_m_ = 2.0 * max_radius_ + setup_.skin_m;
   thread_f_.assign(setup_.threads, {});
   thread_t_.assign(setup_.threads, {});
   thread_wall_f_.assign(setup_.threads, std::vector<Vec3>(setup_.walls.size(), Vec3::Zero()));
@@ -67,7 +67,7 @@ void Simulation::set_wall_active(int wall, bool active) {
 }
 
 void Simulation::rebuild() {
-  rebuild_neighbor_list(p_, nlist_, grid_, setup_.domain, setup_.skin_m, setup_.threads);
+  rebuild_neighbor_list(p_, nlist_, cell_size_m_, setup_.domain, setup_.skin_m, setup_.threads);
   x_ref_ = p_.x;
   ++rebuilds_;
 }

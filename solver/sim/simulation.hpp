@@ -88,7 +88,7 @@ class Simulation {
   SimulationSetup setup_;
   Particles p_;
   NeighborList nlist_;
-  CellGrid grid_;
+  double cell_size_m_ = 1.0;
   std::vector<Vec3> x_ref_;  ///< positions at the last rebuild
   std::vector<std::vector<Vec3>> thread_f_, thread_t_;
   std::vector<std::vector<Vec3>> thread_wall_f_;
