@@ -16,6 +16,8 @@ option(DD_BUILD_TESTS "Build the Catch2 test suites" ON)
 option(DD_BUILD_BENCH "Build the benchmark programs in bench/" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# Every CLI lands in build/ (dem-sweep finds dem-run beside itself).
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED)

@@ -21,4 +21,3 @@ target_compile_options(dd_solver PRIVATE $<$<CONFIG:Release>:-O3>)
 
 add_executable(dem-run apps/dem_run.cpp)
 target_link_libraries(dem-run PRIVATE dd_solver CLI11::CLI11)
-set_target_properties(dem-run PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

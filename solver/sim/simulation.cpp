@@ -29,6 +29,7 @@ Simulation Simulation::from_state(SimulationSetup setup, std::istream& in) {
   Simulation s(std::move(setup), Particles{}, NoRefresh{});
   s.load_state(in);
   s.init();
+  s.build_wall_candidates();  // a function of x_ref_ and the skin, exactly as at the last rebuild
   return s;
 }
 
@@ -69,7 +70,31 @@ void Simulation::set_wall_active(int wall, bool active) {
 void Simulation::rebuild() {
   rebuild_neighbor_list(p_, nlist_, cell_size_m_, setup_.domain, setup_.skin_m, setup_.threads);
   x_ref_ = p_.x;
+  build_wall_candidates();
   ++rebuilds_;
+}
+
+void Simulation::build_wall_candidates() {
+  const std::size_t n = p_.size();
+  const auto& walls = setup_.walls;
+  wall_offsets_.assign(n + 1, 0);
+  wall_candidates_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    // A wall farther than r + skin/2 now cannot be touched before the next rebuild; r + skin leaves margin.
+    const double reach = p_.radius[i] + setup_.skin_m;
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+      if ((x_ref_[i] - walls[w].closest_point(x_ref_[i])).squaredNorm() < reach * reach)
+        wall_candidates_.push_back(static_cast<std::int32_t>(w));
+    }
+    wall_offsets_[i + 1] = static_cast<std::int32_t>(wall_candidates_.size());
+    // Memory of a wall out of reach cannot belong to a live contact.
+    for (auto& slot : p_.wall_contacts[i]) {
+      if (slot.wall < 0) continue;
+      bool candidate = false;
+      for (auto k = wall_offsets_[i]; k < wall_offsets_[i + 1]; ++k) candidate |= wall_candidates_[k] == slot.wall;
+      if (!candidate) slot = WallContactSlot{};
+    }
+  }
 }
 
 void Simulation::step() {
@@ -108,7 +133,8 @@ void Simulation::wall_forces_impl(std::size_t i, int thread, Vec3& f, Vec3& t, d
   const Vec3& xi = p_.x[i];
   WallSlots& slots = p_.wall_contacts[i];
   const auto& walls = setup_.walls;
-  for (std::size_t wi = 0; wi < walls.size(); ++wi) {
+  for (auto c = wall_offsets_[i]; c < wall_offsets_[i + 1]; ++c) {
+    const auto wi = static_cast<std::size_t>(wall_candidates_[static_cast<std::size_t>(c)]);
     const RectWall& w = walls[wi];
     const int wid = static_cast<int>(wi);
     int slot = -1;
@@ -234,7 +260,7 @@ void Simulation::compute_forces_impl() {
         p_.f[i] += thread_f_[t][i];
         p_.t[i] += thread_t_[t][i];
       }
-      if (!setup_.walls.empty()) wall_forces_impl<R, C>(i, tid, p_.f[i], p_.t[i], max_ov);
+      if (wall_offsets_[i + 1] > wall_offsets_[i]) wall_forces_impl<R, C>(i, tid, p_.f[i], p_.t[i], max_ov);
     }
   }
   for (std::size_t w = 0; w < wall_force_.size(); ++w) {

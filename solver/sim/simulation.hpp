@@ -79,6 +79,7 @@ class Simulation {
   Simulation(SimulationSetup setup, Particles particles, NoRefresh);
   void init();
   void rebuild();
+  void build_wall_candidates();
   void compute_forces();
   template <RollingModel R, CohesionModel C>
   void compute_forces_impl();
@@ -90,6 +91,8 @@ class Simulation {
   NeighborList nlist_;
   double cell_size_m_ = 1.0;
   std::vector<Vec3> x_ref_;  ///< positions at the last rebuild
+  /// Walls within radius + skin of each particle at the last rebuild (CSR); only these are checked each step.
+  std::vector<std::int32_t> wall_offsets_, wall_candidates_;
   std::vector<std::vector<Vec3>> thread_f_, thread_t_;
   std::vector<std::vector<Vec3>> thread_wall_f_;
   std::vector<Vec3> wall_force_;

@@ -12,8 +12,13 @@ namespace {
 
 constexpr double kRadius = 0.0025, kSpeed = 3.9, kMu = 0.092, kE = 1.0;
 
-/// Rebound spin divided by the gross-sliding value, for an incidence angle (deg, from the normal).
-double spin_ratio(double theta_deg) {
+struct Rebound {
+  double spin_ratio;  ///< rebound spin / gross-sliding value 5/2 mu (1+e) v_n / R
+  double slip_m_s;    ///< tangential velocity of the contact point at separation, v_x - w R
+};
+
+/// Rebound of an impact at an incidence angle (deg, from the normal).
+Rebound rebound(double theta_deg) {
   test::Material sphere{380e9, 0.23, 4000, kE, kMu};
   test::Material rigid{1e30, 0.0, 1.0};
   auto setup = test::free_space(sphere, 1.0, 0.5);
@@ -29,9 +34,11 @@ double spin_ratio(double theta_deg) {
   Simulation sim(setup, p);
   sim.run_steps(3000);
   REQUIRE(sim.particles().x[0].z() > kRadius);  // separated
-  const double w = sim.particles().w[0].norm();
-  return w * kRadius / (2.5 * kMu * (1 + kE) * vn);
+  const double w = sim.particles().w[0].y();
+  return {w * kRadius / (2.5 * kMu * (1 + kE) * vn), sim.particles().v[0].x() - w * kRadius};
 }
+
+double spin_ratio(double theta_deg) { return rebound(theta_deg).spin_ratio; }
 
 }  // namespace
 
@@ -49,13 +56,15 @@ TEST_CASE("oblique impact: sliding-to-rolling transition angle", "[tangential]")
     INFO("incidence " << theta << " deg");
     CHECK(spin_ratio(theta) < 0.97);
   }
-  double first_sliding = -1;
-  for (double theta = 20; theta <= 45; theta += 0.5) {
-    if (spin_ratio(theta) > 0.995) {
-      first_sliding = theta;
-      break;
-    }
+  // Gross sliding through the whole impact leaves the contact point still sliding forwards at separation;
+  // below the transition it sticks and the Mindlin spring reverses the slip. Find the sign change by bisection.
+  double lo = 20, hi = 45;
+  REQUIRE(rebound(lo).slip_m_s < 0);
+  REQUIRE(rebound(hi).slip_m_s > 0);
+  while (hi - lo > 0.05) {
+    const double mid = 0.5 * (lo + hi);
+    (rebound(mid).slip_m_s < 0 ? lo : hi) = mid;
   }
-  INFO("first angle with full sliding spin " << first_sliding << " deg, theory " << theta_c << " deg");
-  CHECK(std::abs(first_sliding - theta_c) <= 2.0);
+  INFO("transition at " << lo << " deg, theory " << theta_c << " deg");
+  CHECK(std::abs(lo - theta_c) <= 0.5);
 }
