@@ -11,4 +11,5 @@ add_executable(solver_tests
 target_link_libraries(solver_tests PRIVATE dd_solver dd_test_main)
 target_compile_definitions(solver_tests PRIVATE DEM_RUN_EXE="$<TARGET_FILE:dem-run>")
 add_dependencies(solver_tests dem-run)
-catch_discover_tests(solver_tests)
+# Passive waiting: CTest runs suites side by side on few cores, where spinning OpenMP threads starve each other.
+catch_discover_tests(solver_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
