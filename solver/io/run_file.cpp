@@ -110,7 +110,7 @@ void write_run_file(const std::string& path, const CaseConfig& c, const RunResul
       h5::write_attr(s, "mass_initial_kg", r.mass_initial_kg);
       h5::write_attr(s, "mass_loss_kg", r.mass_loss_kg);
       h5::write_attr(s, "mass_lower_kg", r.mass_lower_kg);
-      h5::write_attr(s, "flow_state", std::string(r.arching ? "arching" : "flow"));
+      h5::write_attr(s, "flow_state", std::string(r.status != "ok" ? "unknown" : (r.arching ? "arching" : "flow")));
       h5::write_attr(s, "status", r.status);
       h5::write_attr(s, "message", r.message);
     }

@@ -86,7 +86,6 @@ class Runner {
     } else {
       start_fresh();
     }
-    const auto& a = c_.apparatus;
     last_progress_ = std::chrono::steady_clock::now();
     progress_start_sim_t_ = sim_->time_s();
     progress_start_ = last_progress_;
@@ -111,7 +110,6 @@ class Runner {
       if (o_.progress) progress();
     }
     if (o_.progress) std::fprintf(stderr, "\n");
-    (void)a;
     finish_result(std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count());
     if (!o_.out_path.empty()) {
       io::write_run_file(o_.out_path, c_, res_);
@@ -281,9 +279,9 @@ class Runner {
     const double elapsed = std::chrono::duration<double>(now - progress_start_).count();
     const double rate = (t - progress_start_sim_t_) / std::max(elapsed, 1e-9);  // simulated s per wall s
     const double steps_per_s = rate / sim_->dt_s();
-    std::fprintf(stderr, "\r[%s] t = %.4f s  %5.1f %%  %.3g steps/s  ETA %s (upper bound while settling)   ",
-                 st_.phase == 0 ? "settle" : "flow", t, 100.0 * t / total, steps_per_s,
-                 format_eta((total - t) / std::max(rate, 1e-12)).c_str());
+    std::fprintf(stderr, "\r[%s] t = %.4f s  %5.1f %%  %.3g steps/s  ETA %s%s   ", st_.phase == 0 ? "settle" : "flow",
+                 t, 100.0 * t / total, steps_per_s, format_eta((total - t) / std::max(rate, 1e-12)).c_str(),
+                 st_.phase == 0 ? " (at most; settling may end sooner)" : "");
     std::fflush(stderr);
   }
 
