@@ -3,6 +3,7 @@ add_executable(solver_tests
   contact_invariance_test.cpp
   drawdown_test.cpp
   energy_test.cpp
+  guards_test.cpp
   hertz_impact_test.cpp
   oblique_impact_test.cpp
   restitution_test.cpp
