@@ -21,7 +21,7 @@ struct SimulationSetup {
   bool cohesion_reduces_limits = false;
   Vec3 gravity = Vec3(0, 0, -9.81);  ///< m/s^2
   double dt_s = 1e-6;
-  double skin_m = 0.0;               ///< Verlet skin; 0: 0.3 x smallest radius
+  double skin_m = 0.0;               ///< Verlet skin; 0: 0.5 x smallest radius
   DomainBox domain;
   std::vector<RectWall> walls;
   int threads = 1;

@@ -33,6 +33,7 @@ struct RunData {
   std::vector<std::vector<std::int64_t>> ids;
   std::vector<std::vector<Vec3>> x, w;
   double total_mass = 0;
+  double t_open = 0;
 };
 
 RunData read_run(const std::string& path) {
@@ -42,6 +43,7 @@ RunData read_run(const std::string& path) {
   d.flow_state = h5::read_attr_string(s, "flow_state");
   d.mass_initial = h5::read_attr_double(s, "mass_initial_kg");
   d.mass_loss = h5::read_attr_double(s, "mass_loss_kg");
+  d.t_open = h5::read_attr_double(h5::open_group(f, "metadata"), "flap_open_time_s");
   auto lc = h5::open_group(f, "loadcell");
   d.t = h5::read_doubles(lc, "time_s");
   d.upper = h5::read_doubles(lc, "mass_upper_kg");
@@ -112,10 +114,18 @@ TEST_CASE("scaled-down draw-down through dem-run", "[drawdown][slow]") {
   }
 
   SECTION("load cells feel the weight of the settled bed") {
-    // Before opening, the vertical force on the upper box equals the weight of its content within 2 %.
-    std::size_t k = 0;
-    while (k + 1 < ra.t.size() && ra.t[k + 1] < 0.25) ++k;  // settled by then (settle_min_time 0.2 s)
-    CHECK(ra.force[k] / 9.81 == Approx(ra.upper[k]).epsilon(0.02));
+    // Over the last 50 ms before opening (bed settled) the mean vertical force on the upper box equals the
+    // weight of its content within 2 %.
+    double force = 0, mass = 0;
+    int n = 0;
+    for (std::size_t k = 0; k < ra.t.size(); ++k) {
+      if (ra.t[k] < ra.t_open - 0.05 || ra.t[k] >= ra.t_open) continue;
+      force += ra.force[k];
+      mass += ra.upper[k];
+      ++n;
+    }
+    REQUIRE(n >= 5);
+    CHECK(force / 9.81 == Approx(mass).epsilon(0.02));
   }
 
   SECTION("same seed and threads: identical") {
