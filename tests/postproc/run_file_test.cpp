@@ -9,6 +9,8 @@
 #include "postproc/io/run_file.hpp"
 #include "postproc/particles/synthetic_heap.hpp"
 #include "test_helpers.hpp"
+#include "case/case_file.hpp"
+#include "io/run_file.hpp"
 
 using namespace dd::postproc;
 
@@ -74,4 +76,39 @@ TEST_CASE("geometry from a case file (solver parser) with postproc error types",
   test::write_file(dir + "/bad.toml", "[apparatus\n");
   CHECK_THROWS_WITH(load_case_geometry(dir + "/bad.toml"), Catch::Contains("bad.toml"));
   CHECK_THROWS_AS(load_case_geometry(dir + "/bad.toml"), InputError);
+}
+
+TEST_CASE("a run file written by the solver reads back: geometry, final snapshot, summary", "[postproc][runfile]") {
+  // Guards the contract between dd_solver's writer (UTF-8 strings) and this reader.
+  const std::string dir = test::fresh_dir("solver_written");
+  const dd::CaseConfig c = dd::load_case(std::string(DD_SOURCE_DIR) + "/data/cases/small.toml");
+  SyntheticScene sc;
+  sc.geometry = c.apparatus;
+  const Particles heap = synthetic_heap(sc, 0.004, 5);
+  dd::RunResult r;
+  r.mass_initial_kg = 0.65;
+  r.mass_loss_kg = 0.5;
+  dd::Snapshot s;
+  s.label = "end";
+  s.time_s = 1.25;
+  for (std::size_t i = 0; i < heap.size(); ++i) {
+    s.id.push_back(static_cast<std::int64_t>(i));
+    s.x.push_back(heap.position_m[i]);
+    s.v.push_back(Eigen::Vector3d::Zero());
+    s.w.push_back(Eigen::Vector3d::Zero());
+    s.radius.push_back(heap.radius_m[i]);
+  }
+  r.snapshots = {s, s};
+  r.snapshots[0].label = "settled";
+  dd::io::write_run_file(dir + "/run.h5", c, r);
+  const RunSnapshot back = read_run_file(dir + "/run.h5");
+  CHECK(back.snapshot_name == "s001");
+  CHECK(back.snapshot_label == "end");
+  CHECK(back.time_s == 1.25);
+  CHECK(back.particles.size() == heap.size());
+  CHECK(back.geometry.slot_width_m == c.apparatus.slot_width_m);
+  CHECK(back.flow_state == "flow");
+  REQUIRE(back.mass_loss_kg);
+  CHECK(*back.mass_loss_kg == 0.5);
+  CHECK(read_run_file(dir + "/run.h5", "settled").snapshot_name == "s000");
 }
