@@ -4,6 +4,8 @@ add_library(dd_solver
   case/case_schema.cpp
   geometry/apparatus.cpp
   io/h5.cpp
+  io/liggghts_export.cpp
+  io/liggghts_import.cpp
   io/run_file.cpp
   run/drawdown_run.cpp
   run/setup.cpp
@@ -22,3 +24,7 @@ target_compile_options(dd_solver PRIVATE $<$<CONFIG:Release>:-O3>)
 add_executable(dem-run apps/dem_run.cpp)
 target_link_libraries(dem-run PRIVATE dd_solver CLI11::CLI11)
 set_target_properties(dem-run PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+add_executable(dem-import-liggghts apps/dem_import_liggghts.cpp)
+target_link_libraries(dem-import-liggghts PRIVATE dd_solver CLI11::CLI11)
+set_target_properties(dem-import-liggghts PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

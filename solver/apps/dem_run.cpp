@@ -11,6 +11,7 @@
 
 #include "case/case_file.hpp"
 #include "core/errors.hpp"
+#include "io/liggghts_export.hpp"
 #include "run/drawdown_run.hpp"
 #include "run/setup.hpp"
 #include "sim/insertion.hpp"
@@ -30,6 +31,9 @@ struct Options {
   bool check_only = false;
   std::string save_packing;
   std::int64_t halt_after_steps = -1;
+  std::string export_liggghts;
+  double liggghts_open_time = -1.0;
+  std::string liggghts_insertion = "lattice";
 };
 
 int run(const Options& o) {
@@ -42,6 +46,16 @@ int run(const Options& o) {
   ro.halt_after_steps = o.halt_after_steps;
   ro.save_packing_path = o.save_packing;
   ro.stop_requested = &g_stop;
+  if (!o.export_liggghts.empty()) {
+    dd::io::LiggghtsExportOptions eo;
+    eo.open_time_s = o.liggghts_open_time;
+    eo.insertion = o.liggghts_insertion == "pack" ? dd::io::LiggghtsInsertion::kPack : dd::io::LiggghtsInsertion::kLattice;
+    const auto r = dd::io::export_liggghts(c, o.export_liggghts, eo);
+    std::printf("dem-run: LIGGGHTS deck for %lld particles, dt %.4g s, %lld steps -> %s/in.drawdown\n",
+                static_cast<long long>(r.particle_count), r.dt_s, static_cast<long long>(r.total_steps),
+                o.export_liggghts.c_str());
+    return dd::kExitOk;
+  }
   if (o.check_only) {
     dd::check_cohesion_stability(c);
     const auto ts = dd::choose_time_step(c);
@@ -79,6 +93,13 @@ int main(int argc, char** argv) {
   app.add_flag("--resume", o.resume, "continue from <out>.ckpt if it exists");
   app.add_flag("--check", o.check_only, "validate the case and print particle count and time step, run nothing");
   app.add_option("--save-packing", o.save_packing, "write the settled packing (HDF5) for fill.packing_file");
+  app.add_option("--export-liggghts", o.export_liggghts,
+                 "write an equivalent LIGGGHTS 3.8 deck into this directory and exit (docs/liggghts.md)");
+  app.add_option("--liggghts-open-time", o.liggghts_open_time,
+                 "with --export-liggghts: flap opening time, s (default fill.settle_max_time_s)");
+  app.add_option("--liggghts-insertion", o.liggghts_insertion,
+                 "with --export-liggghts: lattice (our initial particles, default) or pack (fix insert/pack)")
+      ->check(CLI::IsMember({"lattice", "pack"}));
   app.add_flag("--print-schema", print_schema, "print every case key as a Markdown table and exit");
   app.add_option("--halt-after-steps", o.halt_after_steps, "testing: exit abruptly at this step, as a kill would")
       ->group("");

@@ -10,6 +10,11 @@ namespace dd {
 
 enum class RollingModel { kNone, kCdt, kEpsd, kEpsd2 };
 enum class CohesionModel { kNone, kSjkr, kSjkr2 };
+/// What the EPSD/EPSD2 rolling spring stores between steps (docs/liggghts.md, "Energy").
+enum class RollingHistory {
+  kRotation,        ///< the accumulated relative rotation; torque = current k_r x rotation (default)
+  kTorqueLiggghts,  ///< the torque itself, incremented by -k_r w dt (LIGGGHTS 3.8; injects energy, compatibility only)
+};
 
 struct ParticleSpec {
   double density_kg_m3 = 2083.0;
@@ -31,6 +36,7 @@ struct ContactSpec {
   CohesionModel cohesion_model = CohesionModel::kSjkr;
   double ced_j_m3 = 0.0;                ///< cohesion energy density, particle-particle
   bool cohesion_reduces_limits = false; ///< LIGGGHTS tangential_reduce: limits use (Hertz+damping - cohesion)
+  RollingHistory rolling_history = RollingHistory::kRotation;  ///< EPSD/EPSD2 spring memory
 };
 
 /// Material of a wall group; -1 in aed_j_m3 means "same as CED" (the paper's choice).
@@ -97,5 +103,6 @@ struct CaseConfig {
 
 const char* to_string(RollingModel m);
 const char* to_string(CohesionModel m);
+const char* to_string(RollingHistory m);
 
 }  // namespace dd

@@ -36,7 +36,7 @@ struct ContactMotion {
 /// History stored with the contact between steps.
 struct ContactHistory {
   Vec3 shear = Vec3::Zero();   ///< tangential spring displacement, m
-  Vec3 rolling = Vec3::Zero(); ///< rolling spring torque, N m (EPSD/EPSD2)
+  Vec3 rolling = Vec3::Zero(); ///< EPSD/EPSD2 spring: relative rotation, rad (default) or torque, N m (LIGGGHTS)
 
   /// The same contact seen from the partner: both vectors change sign.
   ContactHistory flipped() const { return {-shear, -rolling}; }
@@ -83,13 +83,15 @@ inline ContactResult evaluate_contact(const PairConstants& pc, const ContactGeom
       m_r = rolling_cdt_torque(w_r, pc.rolling_friction, hz.k_n * g.delta, g.r_eff);
     } else {
       const double limit = pc.rolling_friction * g.r_eff * f_limit;
+      double k_r, c_r = 0.0;
       if constexpr (Rolling == RollingModel::kEpsd) {
-        const double k_r = epsd_rolling_stiffness(hz.k_n, pc.rolling_friction, g.r_eff);
-        const double c_r = pc.rolling_damping * 2.0 * std::sqrt(g.rolling_inertia * k_r);
-        m_r = rolling_spring_torque(h.rolling, n, w_r, dt, k_r, limit, c_r);
+        k_r = epsd_rolling_stiffness(hz.k_n, pc.rolling_friction, g.r_eff);
+        c_r = pc.rolling_damping * 2.0 * std::sqrt(g.rolling_inertia * k_r);
       } else {
-        m_r = rolling_spring_torque(h.rolling, n, w_r, dt, epsd2_rolling_stiffness(k_t, g.r_eff), limit, 0.0);
+        k_r = epsd2_rolling_stiffness(k_t, g.r_eff);
       }
+      m_r = pc.rolling_spring_stores_torque ? rolling_spring_torque(h.rolling, n, w_r, dt, k_r, limit, c_r)
+                                            : rolling_spring_torque_from_rotation(h.rolling, n, w_r, dt, k_r, limit, c_r);
     }
     r.torque_i += m_r;
     r.torque_j -= m_r;

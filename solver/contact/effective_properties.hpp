@@ -44,6 +44,7 @@ struct PairConstants {
   double rolling_friction = 0.0;  ///< mu_r
   double rolling_damping = 0.0;   ///< eta_r (EPSD)
   double ced_j_m3 = 0.0;      ///< CED (pairs) or AED (walls)
+  bool rolling_spring_stores_torque = false;  ///< EPSD/EPSD2 memory: torque (LIGGGHTS) instead of rotation
 };
 
 }  // namespace dd::contact

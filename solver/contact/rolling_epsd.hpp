@@ -20,11 +20,15 @@ inline double rolling_inertia(double m_i, double r_i, double m_j, double r_j) {
 }
 inline double rolling_inertia_wall(double m_i, double r_i) { return 1.4 * m_i * r_i * r_i; }
 
-/// Incremental rolling spring with a plastic limit, shared by EPSD and EPSD2.
+/// Incremental rolling spring with a plastic limit as LIGGGHTS 3.8 stores it (compatibility only).
 /// `torque` is the stored spring torque (history, N m), projected onto the tangent plane each step,
 /// incremented by -k_r w_r dt and capped at `limit` = mu_r R* |F_n|. Below the limit the viscous torque
 /// -damping_coeff w_r is added (EPSD: damping_coeff = eta_r 2 sqrt(I_r k_r); EPSD2: 0).
 /// Returns the torque on particle i, N m.
+/// Not conservative when k_r changes: the spring energy |M|^2/(2 k_r) of a stored torque M rises whenever k_r
+/// falls (d/dt = -|M|^2 k_r'/(2 k_r^2)), and a rotation that goes back and forth while k_r vibrates with the
+/// cohesive overlap leaves a net torque behind without a net rotation; in a settled cohesive bed this pumps
+/// rotational energy (docs/liggghts.md, "Energy").
 inline Vec3 rolling_spring_torque(Vec3& torque, const Vec3& n, const Vec3& w_r, double dt, double k_r, double limit,
                                   double damping_coeff) {
   torque -= torque.dot(n) * n;
@@ -32,6 +36,25 @@ inline Vec3 rolling_spring_torque(Vec3& torque, const Vec3& n, const Vec3& w_r, 
   const double m = torque.norm();
   if (m > limit) {
     torque *= limit / m;
+    return torque;
+  }
+  return torque - damping_coeff * w_r;
+}
+
+/// The same spring storing the accumulated relative rotation `rotation` (history, rad) instead of the torque:
+/// projected onto the tangent plane, incremented by w_r dt; the elastic torque is -k_r rotation with the
+/// current stiffness, so it vanishes whenever the rotation returns to zero, whatever k_r did meanwhile. At the
+/// limit the torque is capped at `limit` and the rotation set to -M/k_r (plastic slip; no damping), as the
+/// tangential history of tangential_history.hpp does. Returns the torque on particle i, N m.
+inline Vec3 rolling_spring_torque_from_rotation(Vec3& rotation, const Vec3& n, const Vec3& w_r, double dt,
+                                                double k_r, double limit, double damping_coeff) {
+  rotation -= rotation.dot(n) * n;
+  rotation += dt * w_r;
+  Vec3 torque = -k_r * rotation;
+  const double m = torque.norm();
+  if (m > limit) {
+    torque *= limit / m;
+    rotation = -torque / k_r;
     return torque;
   }
   return torque - damping_coeff * w_r;

@@ -1,0 +1,280 @@
+#include "io/liggghts_import.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <sstream>
+
+#include "core/errors.hpp"
+#include "run/setup.hpp"
+#include "sim/insertion.hpp"
+
+namespace dd::io {
+namespace {
+
+class LineReader {
+ public:
+  explicit LineReader(const std::string& path) : path_(path), in_(path) {
+    if (!in_) throw IoError(path + ": cannot open");
+  }
+  /// Next line; false at end of file.
+  bool next(std::string& line) {
+    if (!std::getline(in_, line)) return false;
+    ++line_no_;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    return true;
+  }
+  void require(std::string& line, const std::string& what) {
+    if (!next(line)) fail("file ends where " + what + " was expected (truncated?)", line_no_ + 1);
+  }
+  [[noreturn]] void fail(const std::string& msg, std::int64_t line = -1) const {
+    throw ConfigError(path_ + ":" + std::to_string(line < 0 ? line_no_ : line) + ": " + msg);
+  }
+  std::int64_t line_no() const { return line_no_; }
+
+ private:
+  std::string path_;
+  std::ifstream in_;
+  std::int64_t line_no_ = 0;
+};
+
+std::vector<std::string> split(const std::string& s) {
+  std::istringstream is(s);
+  std::vector<std::string> out;
+  std::string t;
+  while (is >> t) out.push_back(t);
+  return out;
+}
+
+bool parse_double(const std::string& s, double& v) {
+  try {
+    std::size_t pos = 0;
+    v = std::stod(s, &pos);
+    return pos == s.size();
+  } catch (...) {
+    return false;
+  }
+}
+
+bool parse_int(const std::string& s, std::int64_t& v) {
+  try {
+    std::size_t pos = 0;
+    v = std::stoll(s, &pos);
+    return pos == s.size();
+  } catch (...) {
+    return false;
+  }
+}
+
+std::string trim(const std::string& s) {
+  const auto a = s.find_first_not_of(" \t");
+  if (a == std::string::npos) return "";
+  return s.substr(a, s.find_last_not_of(" \t") - a + 1);
+}
+
+bool in_upper_box(const ApparatusGeometry& a, const Vec3& x) {
+  return x.z() > 0.0 && std::abs(x.x()) <= 0.5 * a.upper_width_m && std::abs(x.y()) <= 0.5 * a.upper_depth_m;
+}
+
+double sphere_mass(double density, double r) { return density * 4.0 / 3.0 * M_PI * r * r * r; }
+
+/// As dem-run's bed height: mean over bands one largest diameter wide of the highest particle top, m.
+double bed_height(const CaseConfig& c, const Snapshot& s) {
+  const double band = 2.0 * max_radius(c.particles);
+  const double w = c.apparatus.upper_width_m;
+  const int nb = std::max(1, static_cast<int>(w / band));
+  std::vector<double> top(static_cast<std::size_t>(nb), 0.0);
+  for (std::size_t i = 0; i < s.x.size(); ++i) {
+    if (!in_upper_box(c.apparatus, s.x[i])) continue;
+    const int b = std::min(nb - 1, static_cast<int>((s.x[i].x() + 0.5 * w) / w * nb));
+    top[static_cast<std::size_t>(b)] = std::max(top[static_cast<std::size_t>(b)], s.x[i].z() + s.radius[i]);
+  }
+  return std::accumulate(top.begin(), top.end(), 0.0) / nb;
+}
+
+}  // namespace
+
+std::vector<DumpFrame> read_dump_custom(const std::string& path) {
+  LineReader r(path);
+  std::vector<DumpFrame> frames;
+  std::string line;
+  static const char* kRequired[] = {"id", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz", "radius"};
+  while (r.next(line)) {
+    if (trim(line).empty()) continue;
+    if (trim(line) != "ITEM: TIMESTEP") r.fail("expected 'ITEM: TIMESTEP', found '" + line + "'");
+    DumpFrame f;
+    r.require(line, "the timestep");
+    if (!parse_int(trim(line), f.timestep)) r.fail("bad timestep '" + line + "'");
+    r.require(line, "ITEM: NUMBER OF ATOMS");
+    if (trim(line) != "ITEM: NUMBER OF ATOMS") r.fail("expected 'ITEM: NUMBER OF ATOMS', found '" + line + "'");
+    r.require(line, "the number of atoms");
+    std::int64_t n = 0;
+    if (!parse_int(trim(line), n) || n < 0) r.fail("bad number of atoms '" + line + "'");
+    r.require(line, "ITEM: BOX BOUNDS");
+    if (line.rfind("ITEM: BOX BOUNDS", 0) != 0) r.fail("expected 'ITEM: BOX BOUNDS', found '" + line + "'");
+    for (int k = 0; k < 3; ++k) r.require(line, "a box bounds line");
+    r.require(line, "ITEM: ATOMS");
+    if (line.rfind("ITEM: ATOMS", 0) != 0) r.fail("expected 'ITEM: ATOMS <columns>', found '" + line + "'");
+    const auto cols = split(line.substr(11));
+    std::map<std::string, std::size_t> col;
+    for (std::size_t k = 0; k < cols.size(); ++k) col[cols[k]] = k;
+    std::size_t idx[11];
+    for (int k = 0; k < 11; ++k) {
+      auto it = col.find(kRequired[k]);
+      if (it == col.end()) r.fail(std::string("column '") + kRequired[k] + "' missing in '" + line + "'");
+      idx[k] = it->second;
+    }
+    for (std::int64_t a = 0; a < n; ++a) {
+      r.require(line, "atom " + std::to_string(a + 1) + " of " + std::to_string(n));
+      const auto tok = split(line);
+      if (tok.size() != cols.size())
+        r.fail("expected " + std::to_string(cols.size()) + " values, found " + std::to_string(tok.size()));
+      double v[11];
+      for (int k = 0; k < 11; ++k)
+        if (!parse_double(tok[idx[k]], v[k]) || !std::isfinite(v[k]))
+          r.fail(std::string("bad value '") + tok[idx[k]] + "' in column " + kRequired[k]);
+      std::int64_t id = 0;
+      if (!parse_int(tok[idx[0]], id)) r.fail("bad id '" + tok[idx[0]] + "'");
+      if (v[10] <= 0) r.fail("radius must be positive");
+      f.id.push_back(id);
+      f.x.emplace_back(v[1], v[2], v[3]);
+      f.v.emplace_back(v[4], v[5], v[6]);
+      f.w.emplace_back(v[7], v[8], v[9]);
+      f.radius.push_back(v[10]);
+    }
+    frames.push_back(std::move(f));
+  }
+  if (frames.empty()) r.fail("no frame in the dump (empty file?)", 1);
+  return frames;
+}
+
+MassSeries read_mass_file(const std::string& path) {
+  LineReader r(path);
+  MassSeries m;
+  std::string line;
+  std::size_t ncols = 0;
+  while (r.next(line)) {
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    const auto tok = split(t);
+    if (tok.size() < 2) r.fail("expected at least 2 columns (time_s mass_upper_kg), found " + std::to_string(tok.size()));
+    if (ncols == 0) ncols = tok.size();
+    if (tok.size() != ncols)
+      r.fail("expected " + std::to_string(ncols) + " columns as on the first row, found " + std::to_string(tok.size()));
+    std::vector<double> v(tok.size());
+    for (std::size_t k = 0; k < tok.size(); ++k)
+      if (!parse_double(tok[k], v[k])) r.fail("bad number '" + tok[k] + "'");
+    m.time_s.push_back(v[0]);
+    m.mass_upper_kg.push_back(v[1]);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    m.mass_lower_kg.push_back(v.size() > 2 ? v[2] : nan);
+    m.ke_translational_j.push_back(v.size() > 3 ? v[3] : nan);
+    m.ke_rotational_j.push_back(v.size() > 4 ? v[4] : nan);
+  }
+  if (m.time_s.empty()) r.fail("no data row (empty or truncated file)", 1);
+  return m;
+}
+
+LiggghtsImportInputs read_export_info(const std::string& dir) {
+  namespace fs = std::filesystem;
+  const std::string path = (fs::path(dir) / "liggghts_export.txt").string();
+  LineReader r(path);
+  LiggghtsImportInputs in;
+  std::string line;
+  bool have_dt = false;
+  while (r.next(line)) {
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    const auto eq = t.find('=');
+    if (eq == std::string::npos) r.fail("expected 'key = value', found '" + t + "'");
+    const std::string key = trim(t.substr(0, eq)), val = trim(t.substr(eq + 1));
+    if (key == "dt_s") {
+      if (!parse_double(val, in.dt_s) || in.dt_s <= 0) r.fail("bad dt_s '" + val + "'");
+      have_dt = true;
+    } else if (key == "open_step") {
+      if (!parse_int(val, in.open_step)) r.fail("bad open_step '" + val + "'");
+    } else if (key == "mass_file") {
+      in.mass_file = (fs::path(dir) / val).string();
+    } else if (key == "snapshot") {
+      const auto tok = split(val);
+      if (tok.size() != 2) r.fail("expected 'snapshot = <label> <file>'");
+      in.snapshot_labels.push_back(tok[0]);
+      in.snapshot_files.push_back((fs::path(dir) / tok[1]).string());
+    }  // other keys (end_step, particle_count) are informative
+  }
+  if (!have_dt) r.fail("dt_s missing", 1);
+  if (in.snapshot_files.size() < 2) r.fail("at least two snapshots (settled and end) are needed", 1);
+  return in;
+}
+
+RunResult import_liggghts_run(const CaseConfig& c, const LiggghtsImportInputs& in) {
+  if (in.snapshot_files.size() < 2 || in.snapshot_files.size() != in.snapshot_labels.size())
+    throw ConfigError("a LIGGGHTS import needs labelled snapshots, at least the settled and the end state");
+  if (in.dt_s <= 0) throw ConfigError("a LIGGGHTS import needs the time step dt_s > 0");
+  RunResult r;
+  r.message = "imported from LIGGGHTS dumps";
+  const double rho = c.particles.density_kg_m3;
+  for (std::size_t k = 0; k < in.snapshot_files.size(); ++k) {
+    const auto frames = read_dump_custom(in.snapshot_files[k]);
+    const DumpFrame& f = frames.back();
+    Snapshot s;
+    s.label = in.snapshot_labels[k];
+    s.time_s = static_cast<double>(f.timestep) * in.dt_s;
+    std::vector<std::size_t> order(f.id.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return f.id[a] < f.id[b]; });
+    for (std::size_t i : order) {
+      s.id.push_back(f.id[i] - 1);  // LIGGGHTS ids start at 1
+      s.x.push_back(f.x[i]);
+      s.v.push_back(f.v[i]);
+      s.w.push_back(f.w[i]);
+      s.radius.push_back(f.radius[i]);
+    }
+    r.snapshots.push_back(std::move(s));
+  }
+  auto mass_in = [&](const Snapshot& s, bool upper) {
+    double m = 0;
+    for (std::size_t i = 0; i < s.x.size(); ++i) {
+      const bool up = in_upper_box(c.apparatus, s.x[i]);
+      if (upper ? up : (!up && s.x[i].z() <= 0.0)) m += sphere_mass(rho, s.radius[i]);
+    }
+    return m;
+  };
+  const Snapshot& first = r.snapshots.front();
+  const Snapshot& last = r.snapshots.back();
+  r.mass_initial_kg = mass_in(first, true);
+  r.mass_loss_kg = r.mass_initial_kg - mass_in(last, true);
+  r.mass_lower_kg = mass_in(last, false);
+  r.arching = r.mass_loss_kg < c.output.arching_mass_fraction * r.mass_initial_kg;
+  r.settled = false;  // no kinetic-energy criterion in the deck: the flaps open at a fixed time
+  r.flap_open_time_s = in.open_step > 0 ? static_cast<double>(in.open_step) * in.dt_s : first.time_s;
+  r.settled_bed_height_m = bed_height(c, first);
+  r.end_time_s = last.time_s;
+  r.steps = std::llround(last.time_s / in.dt_s);
+  r.particle_count = static_cast<std::int64_t>(first.id.size());
+  const TimeStepInfo ts = choose_time_step(c);
+  r.dt_s = in.dt_s;
+  r.rayleigh_time_s = ts.rayleigh_time_s;
+  r.rayleigh_fraction = in.dt_s / ts.rayleigh_time_s;
+  r.wall_time_s = in.wall_time_s;
+  r.threads = in.ranks;
+  if (!in.mass_file.empty()) {
+    const MassSeries m = read_mass_file(in.mass_file);
+    r.loadcell.time_s = m.time_s;
+    r.loadcell.mass_upper_kg = m.mass_upper_kg;
+    r.loadcell.mass_lower_kg = m.mass_lower_kg;
+    // The deck does not record the wall force: NaN marks it as missing.
+    r.loadcell.force_upper_n.assign(m.time_s.size(), std::numeric_limits<double>::quiet_NaN());
+    for (std::size_t k = 0; k < m.time_s.size(); ++k)
+      if (m.time_s[k] <= r.flap_open_time_s + 0.5 * in.dt_s)
+        r.max_rotational_ke_settled_j = std::max(r.max_rotational_ke_settled_j,
+                                                 std::isfinite(m.ke_rotational_j[k]) ? m.ke_rotational_j[k] : 0.0);
+  }
+  return r;
+}
+
+}  // namespace dd::io
