@@ -12,8 +12,9 @@ enum class RollingModel { kNone, kCdt, kEpsd, kEpsd2 };
 enum class CohesionModel { kNone, kSjkr, kSjkr2 };
 /// What the EPSD/EPSD2 rolling spring stores between steps (docs/liggghts.md, "Energy").
 enum class RollingHistory {
-  kRotation,        ///< the accumulated relative rotation; torque = current k_r x rotation (default)
-  kTorqueLiggghts,  ///< the torque itself, incremented by -k_r w dt (LIGGGHTS 3.8; injects energy, compatibility only)
+  kRotation = 0,         ///< the accumulated relative rotation; torque = current k_r x rotation (default)
+  kTorqueProjected = 1,  ///< the torque, projected onto the tangent plane each step (our solver before the fix)
+  kTorqueLiggghts = 2,   ///< the torque, never projected (LIGGGHTS 3.8; injects energy; compatibility only)
 };
 
 struct ParticleSpec {

@@ -222,8 +222,10 @@ CaseConfig build_config(toml::table& t) {
   k.rolling_model = parse_rolling(str(t, "contact.rolling_model"));
   k.rolling_friction = num(t, "contact.rolling_friction");
   k.rolling_viscous_damping = num(t, "contact.rolling_viscous_damping");
-  k.rolling_history = str(t, "contact.rolling_history") == "torque_liggghts" ? RollingHistory::kTorqueLiggghts
-                                                                              : RollingHistory::kRotation;
+  const std::string rh = str(t, "contact.rolling_history");
+  k.rolling_history = rh == "torque_liggghts"    ? RollingHistory::kTorqueLiggghts
+                      : rh == "torque_projected" ? RollingHistory::kTorqueProjected
+                                                 : RollingHistory::kRotation;
   k.cohesion_model = parse_cohesion(str(t, "contact.cohesion_model"));
   k.ced_j_m3 = num(t, "contact.ced_j_m3");
   k.cohesion_reduces_limits = flag(t, "contact.cohesion_reduces_limits");
@@ -373,7 +375,11 @@ const char* to_string(CohesionModel m) {
 }
 
 const char* to_string(RollingHistory m) {
-  return m == RollingHistory::kTorqueLiggghts ? "torque_liggghts" : "rotation";
+  switch (m) {
+    case RollingHistory::kTorqueLiggghts: return "torque_liggghts";
+    case RollingHistory::kTorqueProjected: return "torque_projected";
+    default: return "rotation";
+  }
 }
 
 }  // namespace dd

@@ -90,8 +90,9 @@ inline ContactResult evaluate_contact(const PairConstants& pc, const ContactGeom
       } else {
         k_r = epsd2_rolling_stiffness(k_t, g.r_eff);
       }
-      m_r = pc.rolling_spring_stores_torque ? rolling_spring_torque(h.rolling, n, w_r, dt, k_r, limit, c_r)
-                                            : rolling_spring_torque_from_rotation(h.rolling, n, w_r, dt, k_r, limit, c_r);
+      m_r = pc.rolling_history_mode == 0
+                ? rolling_spring_torque_from_rotation(h.rolling, n, w_r, dt, k_r, limit, c_r)
+                : rolling_spring_torque(h.rolling, n, w_r, dt, k_r, limit, c_r, pc.rolling_history_mode == 1);
     }
     r.torque_i += m_r;
     r.torque_j -= m_r;

@@ -44,7 +44,9 @@ struct PairConstants {
   double rolling_friction = 0.0;  ///< mu_r
   double rolling_damping = 0.0;   ///< eta_r (EPSD)
   double ced_j_m3 = 0.0;      ///< CED (pairs) or AED (walls)
-  bool rolling_spring_stores_torque = false;  ///< EPSD/EPSD2 memory: torque (LIGGGHTS) instead of rotation
+  /// EPSD/EPSD2 memory: 0 accumulated rotation (default), 1 torque projected onto the tangent plane,
+  /// 2 torque unprojected (LIGGGHTS 3.8).
+  int rolling_history_mode = 0;
 };
 
 }  // namespace dd::contact

@@ -20,18 +20,17 @@ inline double rolling_inertia(double m_i, double r_i, double m_j, double r_j) {
 }
 inline double rolling_inertia_wall(double m_i, double r_i) { return 1.4 * m_i * r_i * r_i; }
 
-/// Incremental rolling spring with a plastic limit as LIGGGHTS 3.8 stores it (compatibility only).
-/// `torque` is the stored spring torque (history, N m), projected onto the tangent plane each step,
-/// incremented by -k_r w_r dt and capped at `limit` = mu_r R* |F_n|. Below the limit the viscous torque
-/// -damping_coeff w_r is added (EPSD: damping_coeff = eta_r 2 sqrt(I_r k_r); EPSD2: 0).
-/// Returns the torque on particle i, N m.
-/// Not conservative when k_r changes: the spring energy |M|^2/(2 k_r) of a stored torque M rises whenever k_r
-/// falls (d/dt = -|M|^2 k_r'/(2 k_r^2)), and a rotation that goes back and forth while k_r vibrates with the
-/// cohesive overlap leaves a net torque behind without a net rotation; in a settled cohesive bed this pumps
-/// rotational energy (docs/liggghts.md, "Energy").
+/// Incremental rolling spring with a plastic limit storing the torque (history, N m): incremented by
+/// -k_r w_r dt and capped at `limit` = mu_r R* |F_n|; below the limit the viscous torque -damping_coeff w_r is
+/// added (EPSD: damping_coeff = eta_r 2 sqrt(I_r k_r); EPSD2: 0). Returns the torque on particle i, N m.
+/// `project`: remove the component of the stored torque along the current normal n first. LIGGGHTS 3.8
+/// (rolling_model_epsd2.h calcRollTorque) does not: as the contact normal turns, part of the stored torque ends
+/// up along n, a torsion torque that no later increment (tangential only) reduces; it spins the two particles
+/// against each other about n and pumps rotational energy into a settled cohesive bed (docs/liggghts.md,
+/// "Energy"). Compatibility and diagnosis only.
 inline Vec3 rolling_spring_torque(Vec3& torque, const Vec3& n, const Vec3& w_r, double dt, double k_r, double limit,
-                                  double damping_coeff) {
-  torque -= torque.dot(n) * n;
+                                  double damping_coeff, bool project) {
+  if (project) torque -= torque.dot(n) * n;
   torque -= k_r * dt * w_r;
   const double m = torque.norm();
   if (m > limit) {
