@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/errors.hpp"
+#include "io/run_file.hpp"
 #include "geometry/apparatus.hpp"
 #include "run/setup.hpp"
 #include "sim/insertion.hpp"
@@ -100,9 +101,17 @@ std::vector<LiggghtsSizeClass> liggghts_size_classes(const ParticleSpec& p, int 
 
 LiggghtsDeckInput liggghts_deck_input(const CaseConfig& c, const LiggghtsExportOptions& o) {
   LiggghtsDeckInput in;
-  auto ins = insert_upper_box(c, particle_count_for_fill(c));
-  in.particles = std::move(ins.particles);
-  const ApparatusWalls aw = apparatus_walls(c, ins.top_z_m);
+  double top = 0.0;
+  if (!c.fill.packing_file.empty()) {  // a settled packing saved by dem-run --save-packing
+    auto pk = read_packing(c.fill.packing_file, c);
+    in.particles = std::move(pk.particles);
+    top = pk.fill_top_z_m;
+  } else {
+    auto ins = insert_upper_box(c, particle_count_for_fill(c));
+    in.particles = std::move(ins.particles);
+    top = ins.top_z_m;
+  }
+  const ApparatusWalls aw = apparatus_walls(c, top);
   in.walls = aw.walls;
   in.domain = aw.domain;
   const TimeStepInfo ts = choose_time_step(c);

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "contact/rolling_epsd.hpp"
-#include "settled_bed_util.hpp"
+#include "run/settled_bed.hpp"
 
 using dd::Vec3;
 
@@ -16,10 +16,10 @@ struct EnergyEnd {
 };
 
 EnergyEnd spin_after_settling(dd::RollingHistory history) {
-  dd::testing::BedSpec b;  // 300 spheres of 2.7-3.3 mm, CED 7e5, EPSD2 mu_r 0.3, E 1e8, dt 1e-5 s
+  dd::bed::BedSpec b;  // 300 spheres of 2.7-3.3 mm, CED 7e5, EPSD2 mu_r 0.3, E 1e8, dt 1e-5 s
   b.history = history;
-  auto sim = dd::testing::make_bed(b);
-  dd::testing::settle_bed(sim, 0.15, 0.6);  // 0.15 s damped fall, then 0.6 s at rest
+  auto sim = dd::bed::make_bed(b);
+  dd::bed::settle_bed(sim, 0.15, 0.6);  // 0.15 s damped fall, then 0.6 s at rest
   EnergyEnd e;
   e.rot_ke_j = sim.kinetic_energy_rotational();
   for (const auto& w : sim.particles().w) e.max_omega = std::max(e.max_omega, w.norm());

@@ -1,5 +1,6 @@
 #pragma once
-/// A small settled cohesive bed in a box, built directly with dd::Simulation (tests and bench).
+/// A cohesive bed in a box (floor and four side walls), built directly with dd::Simulation, for the
+/// settled-bed energy test and the throughput benchmark (bench/bench_solver.cpp).
 #include <algorithm>
 #include <cstdint>
 
@@ -8,7 +9,7 @@
 #include "sim/insertion.hpp"
 #include "sim/simulation.hpp"
 
-namespace dd::testing {
+namespace dd::bed {
 
 struct BedSpec {
   int nx = 6, ny = 6;          ///< lattice columns
@@ -20,6 +21,7 @@ struct BedSpec {
   double dt_s = 1e-5;
   int threads = 1;
   std::uint64_t seed = 7;
+  double spacing_factor = 2.1;  ///< lattice spacing / r_max
 };
 
 /// The paper's material (E 1e8, nu 0.3, e 0.2, mu 0.5, mu_r 0.3, rho 2083) with SJKR, walls alike (mu 0.41).
@@ -35,10 +37,10 @@ inline CaseConfig bed_case(const BedSpec& b) {
   return c;
 }
 
-/// Particles on a jittered lattice (spacing 2.1 r_max) in a box of nx x ny columns, floor and four side walls.
+/// Particles on a jittered lattice (spacing spacing_factor r_max) in a box of nx x ny columns, floor and four side walls.
 inline Simulation make_bed(const BedSpec& b) {
   const CaseConfig c = bed_case(b);
-  const double s = 2.1 * b.r_max;
+  const double s = b.spacing_factor * b.r_max;
   const double wx = b.nx * s, wy = b.ny * s;
   const std::int64_t layers = (b.count + b.nx * b.ny - 1) / (b.nx * b.ny);
   const double h = (layers + 2) * s;
@@ -95,4 +97,4 @@ inline void settle_bed(Simulation& sim, double damped_s, double free_s, int ever
   sim.run_steps(static_cast<std::int64_t>(free_s / sim.dt_s()));
 }
 
-}  // namespace dd::testing
+}  // namespace dd::bed

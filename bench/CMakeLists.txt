@@ -1,0 +1,9 @@
+# Benchmark programs (not tests): throughput of dd::Simulation and the settled-bed energy probe.
+# LIGGGHTS is used only by the scripts in this folder, never linked.
+add_executable(bench_solver bench_solver.cpp)
+target_link_libraries(bench_solver PRIVATE dd_solver)
+set_target_properties(bench_solver PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+add_executable(settled_energy settled_energy.cpp)
+target_link_libraries(settled_energy PRIVATE dd_solver)
+set_target_properties(settled_energy PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,100 @@
+/// bench_solver: particle-steps per second of dd::Simulation on settled cohesive packings (the paper's models:
+/// Hertz, tangential history, SJKR CED 7e5, EPSD2 mu_r 0.3, mu 0.5, E 1e8, radius 2.4-3 mm) in a box with
+/// gravity, at several thread counts; medians of repetitions and the parallel efficiency.
+/// Usage: bench_solver [--counts 10000,50000] [--threads 1,2] [--steps 500] [--reps 5] [--csv FILE]
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "run/settled_bed.hpp"
+
+namespace {
+
+std::vector<long> parse_list(const char* s) {
+  std::vector<long> v;
+  std::stringstream ss(s);
+  std::string t;
+  while (std::getline(ss, t, ',')) v.push_back(std::atol(t.c_str()));
+  return v;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<long> counts = {10000, 50000}, threads = {1, 2};
+  long steps = 500, reps = 5;
+  std::string csv;
+  for (int a = 1; a + 1 < argc; a += 2) {
+    if (!std::strcmp(argv[a], "--counts")) counts = parse_list(argv[a + 1]);
+    else if (!std::strcmp(argv[a], "--threads")) threads = parse_list(argv[a + 1]);
+    else if (!std::strcmp(argv[a], "--steps")) steps = std::atol(argv[a + 1]);
+    else if (!std::strcmp(argv[a], "--reps")) reps = std::atol(argv[a + 1]);
+    else if (!std::strcmp(argv[a], "--csv")) csv = argv[a + 1];
+    else {
+      std::fprintf(stderr, "bench_solver: unknown option %s\n", argv[a]);
+      return 2;
+    }
+  }
+  std::ofstream out;
+  if (!csv.empty()) {
+    out.open(csv);
+    out << "particles,threads,median_particle_steps_per_s,min,max,reps,steps,pairs\n";
+  }
+  std::printf("# bench_solver: Hertz + history + SJKR (CED 7e5) + EPSD2 (mu_r 0.3), mu 0.5, E 1e8, r 2.4-3 mm,\n"
+              "# dt 1e-5 s; packing: jittered lattice settled under gravity with damping; medians of %ld runs of\n"
+              "# %ld steps (noisy on a shared machine: min and max shown)\n", reps, steps);
+  std::printf("%10s %8s %14s %14s %14s %10s %12s\n", "particles", "threads", "median p-st/s", "min", "max", "pairs",
+              "efficiency");
+  for (long n : counts) {
+    dd::bed::BedSpec b;
+    b.count = n;
+    b.r_min = 0.0024;
+    b.r_max = 0.003;
+    b.spacing_factor = 2.05;
+    b.nx = b.ny = std::max(6, static_cast<int>(std::ceil(std::sqrt(n / 20.0))));  // about 20 layers
+    b.threads = static_cast<int>(*std::max_element(threads.begin(), threads.end()));
+    auto sim = dd::bed::make_bed(b);
+    dd::bed::settle_bed(sim, 0.05, 0.02, 500);
+    const std::size_t pairs = sim.pair_count();
+    double one_thread = 0;
+    for (long t : threads) {
+      // The same packing for every thread count: a fresh Simulation from the settled state.
+      dd::SimulationSetup st = sim.setup();
+      st.threads = static_cast<int>(t);
+      std::vector<double> rates;
+      for (long r = 0; r < reps; ++r) {
+        dd::Simulation s(st, sim.particles());
+        const auto t0 = std::chrono::steady_clock::now();
+        s.run_steps(steps);
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        rates.push_back(static_cast<double>(n) * steps / wall);
+      }
+      const double med = median(rates);
+      if (t == 1) one_thread = med;
+      const double eff = one_thread > 0 ? med / (one_thread * t) : 0.0;
+      std::printf("%10ld %8ld %14.4g %14.4g %14.4g %10zu %12s\n", n, t, med,
+                  *std::min_element(rates.begin(), rates.end()), *std::max_element(rates.begin(), rates.end()), pairs,
+                  one_thread > 0 ? (std::to_string(eff).substr(0, 5)).c_str() : "-");
+      std::fflush(stdout);
+      if (out) out << n << "," << t << "," << med << "," << *std::min_element(rates.begin(), rates.end()) << ","
+                   << *std::max_element(rates.begin(), rates.end()) << "," << reps << "," << steps << "," << pairs
+                   << "\n";
+    }
+  }
+  return 0;
+}

@@ -1,0 +1,119 @@
+#!/usr/bin/python3
+"""Helper of bench/side_by_side.sh: reads run files (ours and imported LIGGGHTS runs) and prints the tables.
+Needs Debian's python3-h5py and python3-numpy (python3-matplotlib for the plot)."""
+import re
+import statistics
+import sys
+
+import h5py
+
+
+def run_summary(path):
+    with h5py.File(path, "r") as f:
+        s, m = f["summary"].attrs, f["metadata"].attrs
+        return {"loss": float(s["mass_loss_kg"]), "initial": float(s["mass_initial_kg"]),
+                "state": s["flow_state"].decode() if isinstance(s["flow_state"], bytes) else str(s["flow_state"]),
+                "wall": float(m["wall_time_s"]), "steps": int(m["steps"]), "n": int(m["particle_count"])}
+
+
+def mean_sd(v):
+    return statistics.mean(v), (statistics.stdev(v) if len(v) > 1 else 0.0)
+
+
+def agree(table):
+    """table lines: config solver seed h5 [aor]"""
+    rows = {}
+    for line in open(table):
+        p = line.split()
+        if len(p) < 4:
+            continue
+        cfg, solver, seed, h5 = p[:4]
+        s = run_summary(h5)
+        s["aor"] = float(p[4]) if len(p) > 4 and p[4] != "-" else None
+        rows.setdefault(cfg, {}).setdefault(solver, []).append((int(seed), s))
+    print("%-22s %-9s %-5s %-11s %-11s %-8s %s" % ("opening / CED", "solver", "seed", "loss kg", "loss %", "state", "AOR deg"))
+    for cfg, by in rows.items():
+        for solver, runs in by.items():
+            for seed, s in sorted(runs):
+                print("%-22s %-9s %-5d %-11.4f %-11.1f %-8s %s" % (cfg, solver, seed, s["loss"], 100 * s["loss"] / s["initial"],
+                                                                s["state"], "-" if s["aor"] is None else "%.1f" % s["aor"]))
+    print()
+    print("%-22s %-9s %-20s %-18s %s" % ("opening / CED", "solver", "loss kg mean +- sd", "states", "agreement"))
+    for cfg, by in rows.items():
+        stats = {}
+        for solver, runs in by.items():
+            losses = [s["loss"] for _, s in runs]
+            stats[solver] = mean_sd(losses)
+            states = ",".join(s["state"] for _, s in sorted(runs))
+            print("%-22s %-9s %8.4f +- %-8.4f %-18s" % (cfg, solver, stats[solver][0], stats[solver][1], states))
+        if len(stats) == 2:
+            (m1, s1), (m2, s2) = stats.values()
+            n = max(len(r) for r in by.values())
+            scatter = max(s1, s2)
+            se = ((s1 ** 2 + s2 ** 2) / n) ** 0.5
+            ok = abs(m1 - m2) <= max(2 * se, scatter)
+            st = [set(s["state"] for _, s in r) for r in by.values()]
+            print("%-22s %-9s difference %.4f kg vs seed scatter %.4f kg (2 s.e. %.4f): %s; flow state %s" %
+                  (cfg, "both", abs(m1 - m2), scatter, 2 * se, "AGREE within scatter" if ok else "DIFFER",
+                   "same" if st[0] == st[1] else "differs"))
+
+
+def speed(table):
+    """table lines: case solver threads rep h5|wall:seconds:n:steps"""
+    data = {}
+    for line in open(table):
+        p = line.split()
+        if len(p) < 4:
+            continue
+        case, solver, threads, src = p[0], p[1], int(p[2]), p[3]
+        if src.startswith("wall:"):
+            _, wall, n, steps = src.split(":")
+            rate = int(n) * int(steps) / float(wall)
+        else:
+            s = run_summary(src)
+            rate = s["n"] * s["steps"] / s["wall"]
+        data.setdefault((case, threads), {}).setdefault(solver, []).append(rate)
+    print("%-12s %-8s %-16s %-16s %-10s %s" % ("case", "threads", "ours p-steps/s", "LIGGGHTS p-st/s", "ratio", "runs"))
+    for (case, threads), by in sorted(data.items()):
+        o = statistics.median(by.get("ours", [float("nan")]))
+        l = statistics.median(by.get("liggghts", [float("nan")]))
+        print("%-12s %-8d %-16.4g %-16.4g %-10.3g %d+%d (medians)" % (case, threads, o, l, o / l,
+                                                                      len(by.get("ours", [])), len(by.get("liggghts", []))))
+
+
+def liggghts_loop_time(log):
+    return sum(float(x) for x in re.findall(r"Loop time of ([0-9.eE+-]+)", open(log).read()))
+
+
+def plot(csv, png):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    rows = [l.strip().split(",") for l in open(csv) if l[0].isdigit()]
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for t in sorted(set(int(r[1]) for r in rows)):
+        pts = sorted((int(r[0]), float(r[2])) for r in rows if int(r[1]) == t)
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label="%d thread%s" % (t, "s" if t > 1 else ""))
+    ax.set_xscale("log")
+    ax.set_xlabel("particles")
+    ax.set_ylabel("particle-steps / s (median)")
+    ax.set_title("dd::Simulation throughput, settled cohesive bed")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(png, dpi=100)
+
+
+if __name__ == "__main__":
+    cmd = sys.argv[1]
+    if cmd == "summary":
+        for p in sys.argv[2:]:
+            print(run_summary(p))
+    elif cmd == "agree":
+        agree(sys.argv[2])
+    elif cmd == "speed":
+        speed(sys.argv[2])
+    elif cmd == "looptime":
+        print("%.4f" % liggghts_loop_time(sys.argv[2]))
+    elif cmd == "plot":
+        plot(sys.argv[2], sys.argv[3])

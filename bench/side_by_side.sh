@@ -1,0 +1,105 @@
+#!/usr/bin/env bash
+# Side by side with LIGGGHTS 3.8 (docs/liggghts.md): agreement (mass loss, flow/arching, AOR when dem-angles
+# exists) over seeds and two openings, rotational energy of a settled cohesive bed, speed at 1 and 2
+# threads/ranks, and the growth table of bench_solver. Needs Debian's liggghts, python3-h5py, python3-numpy,
+# python3-matplotlib (bench only). Usage: bash bench/side_by_side.sh   (env: SECTIONS, SEEDS, REPS, OUT, BUILD)
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+BUILD=${BUILD:-$ROOT/build}
+OUT=${OUT:-/tmp/dd_side_by_side}
+SECTIONS=${SECTIONS:-"agree energy speed growth"}
+SEEDS=${SEEDS:-"1 2 3"}
+REPS=${REPS:-3}
+PY=/usr/bin/python3
+HELP="$PY $ROOT/bench/side_by_side.py"
+LIGGGHTS=${LIGGGHTS:-$(command -v liggghts || true)}
+SMALL=$ROOT/data/cases/small.toml
+mkdir -p "$OUT"
+[ -x "$BUILD/dem-run" ] || { echo "build first: cmake -S . -B build && make -C build -j2"; exit 2; }
+[ -n "$LIGGGHTS" ] || { echo "LIGGGHTS not found: apt-get install -y liggghts"; exit 2; }
+echo "# side_by_side: $(date -u +%FT%TZ) on $(nproc) cores; timings are noisy on a shared machine (medians)"
+
+# Fixed opening time in both solvers: no KE criterion in a LIGGGHTS deck, so ours opens at settle_max too.
+FIXED=(--set fill.settle_ke_per_mass_j_kg=1e-12)
+
+run_liggghts() {  # dir ranks
+  (cd "$1" && mpirun --allow-run-as-root -np "$2" "$LIGGGHTS" -in in.drawdown > screen.txt 2>&1) ||
+    { echo "LIGGGHTS failed in $1:"; tail -5 "$1/screen.txt"; return 1; }
+}
+
+aor_of() {  # hook: dem-angles, when another engineer's tool is in build/
+  if [ -x "$BUILD/dem-angles" ]; then "$BUILD/dem-angles" "$1" 2>/dev/null | grep -oiE 'aor[^0-9-]*[-0-9.]+' | grep -oE '[-0-9.]+$' | head -1 || echo -
+  else echo -; fi
+}
+
+if [[ " $SECTIONS " == *" agree "* ]]; then
+  echo; echo "## 1. Same answers: small.toml, seeds $SEEDS, flaps opened at 0.5 s in both"
+  T="$OUT/agree.txt"; : > "$T"
+  for cfg in "0.05 0" "0.03 7e5"; do
+    set -- $cfg; slot=$1; ced=$2; name="slot${slot}_ced${ced}"
+    for s in $SEEDS; do
+      SETS=("${FIXED[@]}" --set run.seed=$s --set apparatus.slot_width_m=$slot --set contact.ced_j_m3=$ced)
+      d="$OUT/agree_${name}_s$s"; rm -rf "$d"
+      "$BUILD/dem-run" "$SMALL" "${SETS[@]}" --export-liggghts "$d" > /dev/null
+      run_liggghts "$d" 1 &
+      "$BUILD/dem-run" "$SMALL" "${SETS[@]}" --threads 1 --quiet --out "$OUT/ours_${name}_s$s.h5" > /dev/null
+      wait
+      "$BUILD/dem-import-liggghts" --dir "$d" --out "$OUT/liggghts_${name}_s$s.h5" > /dev/null
+      echo "slot=${slot}m,CED=$ced ours $s $OUT/ours_${name}_s$s.h5 $(aor_of "$OUT/ours_${name}_s$s.h5")" >> "$T"
+      echo "slot=${slot}m,CED=$ced liggghts $s $OUT/liggghts_${name}_s$s.h5 $(aor_of "$OUT/liggghts_${name}_s$s.h5")" >> "$T"
+    done
+  done
+  $HELP agree "$T"
+fi
+
+if [[ " $SECTIONS " == *" energy "* ]]; then
+  TE=${TE:-2.0}
+  echo; echo "## 2. Energy: small.toml at CED 7e5, slot 0.03 m, flaps kept closed for $TE s (rotational KE, J)"
+  E=(--set contact.ced_j_m3=7e5 --set apparatus.slot_width_m=0.03)
+  d="$OUT/energy_liggghts"; rm -rf "$d"
+  "$BUILD/dem-run" "$SMALL" "${E[@]}" --set fill.settle_max_time_s=$TE --set time.flow_time_s=0 \
+    --set 'output.snapshot_times_s=[]' --set output.loadcell_interval_s=0.1 --export-liggghts "$d" > /dev/null
+  run_liggghts "$d" 1 &
+  for h in rotation torque_liggghts; do
+    "$BUILD/settled_energy" "$SMALL" "$TE" 0.1 contact.ced_j_m3=7e5 apparatus.slot_width_m=0.03 \
+      contact.rolling_history=\"$h\" > "$OUT/energy_ours_$h.txt" &
+  done
+  wait
+  printf "%-8s %-14s %-14s %-14s %-16s %-16s\n" t_s LIGGGHTS ours_rotation ours_torque_lig "max|w| ours_rot" "max|w| ours_tlig"
+  paste <(grep -v '^#' "$d/mass.txt" | awk '{print $1, $5}') <(grep -v '^#' "$OUT/energy_ours_rotation.txt") \
+        <(grep -v '^#' "$OUT/energy_ours_torque_liggghts.txt") |
+    awk '{printf "%-8.2f %-14.3e %-14.3e %-14.3e %-16.3g %-16.3g\n", $1, $2, $4, $8, $6, $10}'
+fi
+
+if [[ " $SECTIONS " == *" speed "* ]]; then
+  echo; echo "## 3. Speed: settled packing -> 0.05 s closed + 0.15 s flow, identical start in both; medians of $REPS"
+  T="$OUT/speed.txt"; : > "$T"
+  for case in small medium10k; do
+    cf=$SMALL; [ $case = medium10k ] && cf=$ROOT/bench/cases/medium10k.toml
+    pk="$OUT/packing_$case.h5"
+    [ -f "$pk" ] || "$BUILD/dem-run" "$cf" --threads 2 --quiet --set time.flow_time_s=0.001 \
+      --save-packing "$pk" --out "$OUT/packing_run_$case.h5" > /dev/null
+    SETS=(--set fill.packing_file=\"$pk\" --set fill.settle_min_time_s=0 --set fill.settle_max_time_s=0.05
+          --set time.flow_time_s=0.15 --set 'output.snapshot_times_s=[]' "${FIXED[@]}")
+    d="$OUT/speed_$case"; rm -rf "$d"
+    "$BUILD/dem-run" "$cf" "${SETS[@]}" --export-liggghts "$d" > /dev/null
+    steps=$(awk '/end_step/ {print $3}' "$d/liggghts_export.txt"); n=$(awk '/particle_count/ {print $3}' "$d/liggghts_export.txt")
+    for t in 1 2; do
+      for r in $(seq "$REPS"); do
+        "$BUILD/dem-run" "$cf" "${SETS[@]}" --threads $t --quiet --out "$OUT/speed_ours_${case}_$t.h5" > /dev/null
+        echo "$case ours $t $OUT/speed_ours_${case}_$t.h5" >> "$T"
+        echo "$case ours $t $($HELP summary "$OUT/speed_ours_${case}_$t.h5" | tr -d "{}',")" >&2
+        run_liggghts "$d" $t
+        echo "$case liggghts $t wall:$($HELP looptime "$d/log.liggghts"):$n:$steps" >> "$T"
+      done
+    done
+  done
+  $HELP speed "$T"
+fi
+
+if [[ " $SECTIONS " == *" growth "* ]]; then
+  echo; echo "## 4. Growth: bench_solver, 1,000-100,000 particles, 1 and 2 threads"
+  "$BUILD/bench_solver" --counts ${COUNTS:-1000,3000,10000,30000,100000} --threads 1,2 --steps ${STEPS:-300} \
+    --reps ${GREPS:-3} --csv "$OUT/growth.csv"
+  $HELP plot "$OUT/growth.csv" "$OUT/growth.png" && echo "plot: $OUT/growth.png"
+fi
