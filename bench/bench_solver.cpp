@@ -1,7 +1,7 @@
 /// bench_solver: particle-steps per second of dd::Simulation on settled cohesive packings (the paper's models:
 /// Hertz, tangential history, SJKR CED 7e5, EPSD2 mu_r 0.3, mu 0.5, E 1e8, radius 2.4-3 mm) in a box with
 /// gravity, at several thread counts; medians of repetitions and the parallel efficiency.
-/// Usage: bench_solver [--counts 10000,50000] [--threads 1,2] [--steps 500] [--reps 5] [--csv FILE]
+/// Usage: bench_solver [--counts 10000,50000] [--threads 1,2] [--steps 500] [--reps 5] [--settle-s 0.05] [--csv FILE]
 #include <omp.h>
 
 #include <algorithm>
@@ -38,6 +38,7 @@ double median(std::vector<double> v) {
 int main(int argc, char** argv) {
   std::vector<long> counts = {10000, 50000}, threads = {1, 2};
   long steps = 500, reps = 5;
+  double settle_s = 0.06;  // free fall onto the floor, then a third of it damped
   std::string csv;
   for (int a = 1; a + 1 < argc; a += 2) {
     if (!std::strcmp(argv[a], "--counts")) counts = parse_list(argv[a + 1]);
@@ -45,6 +46,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[a], "--steps")) steps = std::atol(argv[a + 1]);
     else if (!std::strcmp(argv[a], "--reps")) reps = std::atol(argv[a + 1]);
     else if (!std::strcmp(argv[a], "--csv")) csv = argv[a + 1];
+    else if (!std::strcmp(argv[a], "--settle-s")) settle_s = std::atof(argv[a + 1]);
     else {
       std::fprintf(stderr, "bench_solver: unknown option %s\n", argv[a]);
       return 2;
@@ -56,20 +58,22 @@ int main(int argc, char** argv) {
     out << "particles,threads,median_particle_steps_per_s,min,max,reps,steps,pairs\n";
   }
   std::printf("# bench_solver: Hertz + history + SJKR (CED 7e5) + EPSD2 (mu_r 0.3), mu 0.5, E 1e8, r 2.4-3 mm,\n"
-              "# dt 1e-5 s; packing: jittered lattice settled under gravity with damping; medians of %ld runs of\n"
+              "# dt 1e-5 s; packing: jittered lattice (FCC) settled under gravity, then damped; medians of %ld runs of\n"
               "# %ld steps (noisy on a shared machine: min and max shown)\n", reps, steps);
-  std::printf("%10s %8s %14s %14s %14s %10s %12s\n", "particles", "threads", "median p-st/s", "min", "max", "pairs",
+  std::printf("%10s %8s %14s %14s %14s %10s %12s\n", "particles", "threads", "median p-st/s", "min", "max", "nbr pairs",
               "efficiency");
   for (long n : counts) {
     dd::bed::BedSpec b;
     b.count = n;
     b.r_min = 0.0024;
     b.r_max = 0.003;
-    b.spacing_factor = 2.05;
-    b.nx = b.ny = std::max(6, static_cast<int>(std::ceil(std::sqrt(n / 20.0))));  // about 20 layers
-    b.threads = static_cast<int>(*std::max_element(threads.begin(), threads.end()));
+    b.spacing_factor = 2.02;
+    b.fcc = true;
+    b.nx = b.ny = std::max(6, static_cast<int>(std::ceil(std::sqrt(n / 30.0))) + 1);  // about 30 layers
+    b.threads = 1;  // settling on one thread: 2 threads suffer most when other jobs share the cores
     auto sim = dd::bed::make_bed(b);
-    dd::bed::settle_bed(sim, 0.05, 0.02, 500);
+    sim.run_steps(static_cast<std::int64_t>(settle_s / sim.dt_s()));  // the lattice falls and closes its gaps
+    dd::bed::settle_bed(sim, settle_s / 3, 0.0, 500);                 // velocities zeroed every 5 ms
     const std::size_t pairs = sim.pair_count();
     double one_thread = 0;
     for (long t : threads) {

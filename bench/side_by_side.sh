@@ -86,9 +86,9 @@ if [[ " $SECTIONS " == *" speed "* ]]; then
     steps=$(awk '/end_step/ {print $3}' "$d/liggghts_export.txt"); n=$(awk '/particle_count/ {print $3}' "$d/liggghts_export.txt")
     for t in 1 2; do
       for r in $(seq "$REPS"); do
-        "$BUILD/dem-run" "$cf" "${SETS[@]}" --threads $t --quiet --out "$OUT/speed_ours_${case}_$t.h5" > /dev/null
-        echo "$case ours $t $OUT/speed_ours_${case}_$t.h5" >> "$T"
-        echo "$case ours $t $($HELP summary "$OUT/speed_ours_${case}_$t.h5" | tr -d "{}',")" >&2
+        "$BUILD/dem-run" "$cf" "${SETS[@]}" --threads $t --quiet --out "$OUT/speed_ours_${case}_${t}_$r.h5" > /dev/null
+        echo "$case ours $t $OUT/speed_ours_${case}_${t}_$r.h5" >> "$T"
+        echo "$case ours $t $($HELP summary "$OUT/speed_ours_${case}_${t}_$r.h5" | tr -d "{}',")" >&2
         run_liggghts "$d" $t
         echo "$case liggghts $t wall:$($HELP looptime "$d/log.liggghts"):$n:$steps" >> "$T"
       done
@@ -100,6 +100,6 @@ fi
 if [[ " $SECTIONS " == *" growth "* ]]; then
   echo; echo "## 4. Growth: bench_solver, 1,000-100,000 particles, 1 and 2 threads"
   "$BUILD/bench_solver" --counts ${COUNTS:-1000,3000,10000,30000,100000} --threads 1,2 --steps ${STEPS:-300} \
-    --reps ${GREPS:-3} --csv "$OUT/growth.csv"
+    --reps ${GREPS:-3} --settle-s ${SETTLE_S:-0.06} --csv "$OUT/growth.csv"
   $HELP plot "$OUT/growth.csv" "$OUT/growth.png" && echo "plot: $OUT/growth.png"
 fi

@@ -2,6 +2,7 @@
 /// A cohesive bed in a box (floor and four side walls), built directly with dd::Simulation, for the
 /// settled-bed energy test and the throughput benchmark (bench/bench_solver.cpp).
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 #include "case/case_config.hpp"
@@ -22,6 +23,7 @@ struct BedSpec {
   int threads = 1;
   std::uint64_t seed = 7;
   double spacing_factor = 2.1;  ///< lattice spacing / r_max
+  bool fcc = false;  ///< square layers stacked ABAB at height spacing/sqrt(2) (12 near neighbours) instead of cubic
 };
 
 /// The paper's material (E 1e8, nu 0.3, e 0.2, mu 0.5, mu_r 0.3, rho 2083) with SJKR, walls alike (mu 0.41).
@@ -42,8 +44,10 @@ inline Simulation make_bed(const BedSpec& b) {
   const CaseConfig c = bed_case(b);
   const double s = b.spacing_factor * b.r_max;
   const double wx = b.nx * s, wy = b.ny * s;
-  const std::int64_t layers = (b.count + b.nx * b.ny - 1) / (b.nx * b.ny);
-  const double h = (layers + 2) * s;
+  const std::int64_t per_layer = b.fcc ? std::max(1, (b.nx - 1) * (b.ny - 1)) : b.nx * b.ny;
+  const double layer_h = b.fcc ? s / std::sqrt(2.0) : s;
+  const std::int64_t layers = (b.count + per_layer - 1) / per_layer;
+  const double h = (layers + 2) * layer_h + s;
   SimulationSetup st;
   st.particle_pair = particle_pair_constants(c);
   st.wall_materials = {wall_pair_constants(c, c.walls_upper_box)};
@@ -72,14 +76,20 @@ inline Simulation make_bed(const BedSpec& b) {
   SeededStream rng(b.seed);
   Particles p;
   const double jitter = 0.5 * (s - 2 * b.r_max);
-  for (std::int64_t k = 0; k < b.count; ++k) {
-    const std::int64_t layer = k / (b.nx * b.ny), in = k % (b.nx * b.ny);
-    const double r = rng.uniform(b.r_min, b.r_max);
-    const double slack = jitter + (b.r_max - r);
-    Vec3 x(-wx / 2 + (static_cast<double>(in % b.nx) + 0.5) * s, -wy / 2 + (static_cast<double>(in / b.nx) + 0.5) * s,
-           (static_cast<double>(layer) + 0.5) * s);
-    x += Vec3(rng.uniform(-slack, slack), rng.uniform(-slack, slack), rng.uniform(0.0, slack));
-    p.add(k, x, r, c.particles.density_kg_m3);
+  std::int64_t k = 0;
+  for (std::int64_t layer = 0; k < b.count; ++layer) {
+    const bool odd = b.fcc && layer % 2 == 1;
+    const int mx = odd ? b.nx - 1 : b.nx, my = odd ? b.ny - 1 : b.ny;
+    const double off = odd ? 1.0 : 0.5;
+    for (int iy = 0; iy < my && k < b.count; ++iy) {
+      for (int ix = 0; ix < mx && k < b.count; ++ix, ++k) {
+        const double r = rng.uniform(b.r_min, b.r_max);
+        const double slack = jitter + (b.r_max - r);
+        Vec3 x(-wx / 2 + (ix + off) * s, -wy / 2 + (iy + off) * s, s / 2 + static_cast<double>(layer) * layer_h);
+        x += Vec3(rng.uniform(-slack, slack), rng.uniform(-slack, slack), rng.uniform(0.0, b.fcc ? 0.0 : slack));
+        p.add(k, x, r, c.particles.density_kg_m3);
+      }
+    }
   }
   return Simulation(st, std::move(p));
 }
