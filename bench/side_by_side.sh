@@ -22,8 +22,15 @@ echo "# side_by_side: $(date -u +%FT%TZ) on $(nproc) cores; timings are noisy on
 # Fixed opening time in both solvers: no KE criterion in a LIGGGHTS deck, so ours opens at settle_max too.
 FIXED=(--set fill.settle_ke_per_mass_j_kg=1e-12)
 
+# On a shared machine busy-waiting threads/ranks lose their time slices: both solvers yield when idle
+# (OMP_WAIT_POLICY=ACTIVE and YIELD=0 restore the defaults for a quiet machine).
+export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
+YIELD=${YIELD:-1}
+echo "# OMP_WAIT_POLICY=$OMP_WAIT_POLICY, Open MPI mpi_yield_when_idle=$YIELD"
+
 run_liggghts() {  # dir ranks
-  (cd "$1" && mpirun --allow-run-as-root -np "$2" "$LIGGGHTS" -in in.drawdown > screen.txt 2>&1) ||
+  (cd "$1" && mpirun --allow-run-as-root --mca mpi_yield_when_idle "$YIELD" -np "$2" "$LIGGGHTS" -in in.drawdown \
+     > screen.txt 2>&1) ||
     { echo "LIGGGHTS failed in $1:"; tail -5 "$1/screen.txt"; return 1; }
 }
 
@@ -74,7 +81,7 @@ fi
 if [[ " $SECTIONS " == *" speed "* ]]; then
   echo; echo "## 3. Speed: settled packing -> 0.05 s closed + 0.15 s flow, identical start in both; medians of $REPS"
   T="$OUT/speed.txt"; : > "$T"
-  for case in small medium10k; do
+  for case in ${CASES:-small medium10k}; do
     cf=$SMALL; [ $case = medium10k ] && cf=$ROOT/bench/cases/medium10k.toml
     pk="$OUT/packing_$case.h5"
     [ -f "$pk" ] || "$BUILD/dem-run" "$cf" --threads 2 --quiet --set time.flow_time_s=0.001 \
