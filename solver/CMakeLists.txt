@@ -4,6 +4,8 @@ add_library(dd_solver
   case/case_schema.cpp
   geometry/apparatus.cpp
   io/h5.cpp
+  io/liggghts_export.cpp
+  io/liggghts_import.cpp
   io/run_file.cpp
   run/drawdown_run.cpp
   run/setup.cpp
@@ -21,3 +23,6 @@ target_compile_options(dd_solver PRIVATE $<$<CONFIG:Release>:-O3>)
 
 add_executable(dem-run apps/dem_run.cpp)
 target_link_libraries(dem-run PRIVATE dd_solver CLI11::CLI11)
+
+add_executable(dem-import-liggghts apps/dem_import_liggghts.cpp)
+target_link_libraries(dem-import-liggghts PRIVATE dd_solver CLI11::CLI11)

@@ -5,12 +5,16 @@ add_executable(solver_tests
   energy_test.cpp
   guards_test.cpp
   hertz_impact_test.cpp
+  liggghts_io_test.cpp
   oblique_impact_test.cpp
   restitution_test.cpp
   rolling_test.cpp
+  settled_bed_energy_test.cpp
   sjkr_test.cpp)
 target_link_libraries(solver_tests PRIVATE dd_solver dd_test_main)
-target_compile_definitions(solver_tests PRIVATE DEM_RUN_EXE="$<TARGET_FILE:dem-run>")
-add_dependencies(solver_tests dem-run)
+target_include_directories(solver_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(solver_tests PRIVATE DEM_RUN_EXE="$<TARGET_FILE:dem-run>"
+  DEM_IMPORT_LIGGGHTS="$<TARGET_FILE:dem-import-liggghts>")
+add_dependencies(solver_tests dem-run dem-import-liggghts)
 # Passive waiting: CTest runs suites side by side on few cores, where spinning OpenMP threads starve each other.
 catch_discover_tests(solver_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
