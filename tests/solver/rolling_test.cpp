@@ -22,21 +22,31 @@ TEST_CASE("EPSD/EPSD2 spring: elastic below the limit, capped at mu_r R* |F_n|",
   const Vec3 w_r(0, 1.0, 0);
   Vec3 stored = Vec3::Zero();
   // Elastic: after k steps the stored torque is -k_r * (k dt w_r).
-  for (int k = 0; k < 1000; ++k) contact::rolling_spring_torque(stored, n, w_r, dt, k_r, limit, 0.0);
+  for (int k = 0; k < 1000; ++k) contact::rolling_spring_torque(stored, n, w_r, dt, k_r, limit, 0.0, true);
   CHECK(stored.y() == Approx(-k_r * 1000 * dt * 1.0));
   // EPSD damping adds -c w_r below the limit.
   Vec3 s2 = Vec3::Zero();
-  const Vec3 t2 = contact::rolling_spring_torque(s2, n, w_r, dt, k_r, 1.0, 0.5);
+  const Vec3 t2 = contact::rolling_spring_torque(s2, n, w_r, dt, k_r, 1.0, 0.5, true);
   CHECK(t2.y() == Approx(-k_r * dt - 0.5));
   // Saturation: the limit holds however far it rolls, and the damping is off there.
-  for (int k = 0; k < 5000; ++k) contact::rolling_spring_torque(stored, n, w_r, dt, k_r, limit, 0.5);
-  const Vec3 t = contact::rolling_spring_torque(stored, n, w_r, dt, k_r, limit, 0.5);
+  for (int k = 0; k < 5000; ++k) contact::rolling_spring_torque(stored, n, w_r, dt, k_r, limit, 0.5, true);
+  const Vec3 t = contact::rolling_spring_torque(stored, n, w_r, dt, k_r, limit, 0.5, true);
   CHECK(t.norm() == Approx(limit));
   CHECK(stored.norm() == Approx(limit));
   // Torsion about the normal is removed from the stored torque.
   Vec3 s3(1e-6, 0, 5e-6);
-  contact::rolling_spring_torque(s3, n, Vec3::Zero(), dt, k_r, limit, 0.0);
+  contact::rolling_spring_torque(s3, n, Vec3::Zero(), dt, k_r, limit, 0.0, true);
   CHECK(s3.z() == 0.0);
+  // The default history stores the rotation: the torque is -k_r x rotation with the current stiffness, so rolling
+  // back to the start releases it whatever the stiffness did meanwhile (no energy pumped by a varying k_r).
+  Vec3 rot = Vec3::Zero();
+  const Vec3 tr = contact::rolling_spring_torque_from_rotation(rot, n, w_r, dt, k_r, 1.0, 0.0);
+  CHECK(tr.y() == Approx(-k_r * dt));
+  contact::rolling_spring_torque_from_rotation(rot, n, w_r, dt, 3 * k_r, 1.0, 0.0);
+  const Vec3 back = contact::rolling_spring_torque_from_rotation(rot, n, Vec3(0, -2.0, 0), dt, 0.5 * k_r, 1.0, 0.0);
+  CHECK(back.norm() < 1e-18);
+  for (int k = 0; k < 10000; ++k) contact::rolling_spring_torque_from_rotation(rot, n, w_r, dt, k_r, limit, 0.5);
+  CHECK(contact::rolling_spring_torque_from_rotation(rot, n, w_r, dt, k_r, limit, 0.5).norm() == Approx(limit));
   // Stiffnesses.
   CHECK(contact::epsd_rolling_stiffness(1e4, 0.3, 0.002) == Approx(2.25 * 1e4 * 0.09 * 4e-6));
   CHECK(contact::epsd2_rolling_stiffness(3e4, 0.002) == Approx(3e4 * 4e-6));
