@@ -8,15 +8,17 @@ endif()
 add_library(dd_calib STATIC
   csv.cpp results_table.cpp measurements.cpp surface.cpp raster.cpp iso.cpp report.cpp
   contour.cpp plot_canvas.cpp plot.cpp ced_bounds.cpp
-  sampling.cpp design.cpp manifest.cpp runner.cpp collect.cpp angles_bridge.cpp slurm.cpp)
+  sampling.cpp design.cpp manifest.cpp runner.cpp collect.cpp angles_bridge.cpp slurm.cpp bounds_sweep.cpp results_h5.cpp)
 target_include_directories(dd_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dd_calib
   PUBLIC Eigen3::Eigen
   PUBLIC PkgConfig::CAIRO
-  PRIVATE tomlplusplus::tomlplusplus hdf5::hdf5)
+  PRIVATE dd_postproc tomlplusplus::tomlplusplus hdf5::hdf5)  # postproc: angles of the run files
 
 add_executable(dem-iso apps/dem_iso.cpp)
 target_link_libraries(dem-iso PRIVATE dd_calib CLI11::CLI11)
 
 add_executable(dem-sweep apps/dem_sweep.cpp)
 target_link_libraries(dem-sweep PRIVATE dd_calib CLI11::CLI11)
+# Next to dem-run, so the default solver of dem-sweep ("dem-run" beside it) is found in a build tree.
+set_target_properties(dem-iso dem-sweep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

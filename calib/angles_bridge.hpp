@@ -1,5 +1,6 @@
 #pragma once
-/// Bridge to the post-processing library (dd_postproc) for the shear and repose angles of a run file.
+/// Bridge to the post-processing library (dd_postproc): shear and repose angles of a run file's final snapshot.
+/// Data flow: solver (run file) -> postproc (profiles, slope fits) -> calib (results table).
 #include <string>
 
 namespace dd::calib {
@@ -7,9 +8,13 @@ namespace dd::calib {
 struct AngleResult {
   double shear_angle_left_deg, shear_angle_right_deg;  ///< shear zone angles in the upper box, deg; NaN = n/a
   double aor_left_deg, aor_right_deg;                  ///< angles of repose in the lower box, deg; NaN = n/a
+  /// postproc's fit flags, "quantity_side:flag" joined by ';' (e.g. "aor_left:heap_too_small;shear_left:no_crater"),
+  /// empty when every side fitted normally. An arching run gives small AORs flagged heap_too_small (not an error).
+  std::string flags;
 };
 
-/// Measures the angles of the final snapshot of `run_h5`.
+/// Measures the angles of the final snapshot (/snapshots@final) of `run_h5` with postproc's default options
+/// (docs/angles.md). Throws RunError naming the file when the snapshot cannot be read or measured.
 AngleResult measure_angles(const std::string& run_h5);
 
 }  // namespace dd::calib

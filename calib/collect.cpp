@@ -10,6 +10,7 @@
 
 #include "angles_bridge.hpp"
 #include "errors.hpp"
+#include "results_h5.hpp"
 
 namespace dd::calib {
 
@@ -119,14 +120,25 @@ std::vector<RunRecord> collect(const Manifest& m) {
       r.message = s.message;
       r.mass_loss_kg = s.mass_loss_kg;
       r.arching = s.flow_state == "arching";
-      const AngleResult a = measure_angles(h5);
-      r.shear_angle_left_deg = a.shear_angle_left_deg;
-      r.shear_angle_right_deg = a.shear_angle_right_deg;
-      r.aor_left_deg = a.aor_left_deg;
-      r.aor_right_deg = a.aor_right_deg;
     } catch (const std::exception& e) {
       r.status = RunStatus::failed;
       r.message = e.what();
+      out.push_back(r);
+      continue;
+    }
+    // Angles of ok runs (unstable ones are masked by dem-iso anyway); a run file without a measurable snapshot
+    // keeps its status and mass loss, with NaN angles and the reason in the message.
+    if (r.status == RunStatus::ok) {
+      try {
+        const AngleResult a = measure_angles(h5);
+        r.shear_angle_left_deg = a.shear_angle_left_deg;
+        r.shear_angle_right_deg = a.shear_angle_right_deg;
+        r.aor_left_deg = a.aor_left_deg;
+        r.aor_right_deg = a.aor_right_deg;
+        r.angle_flags = a.flags;
+      } catch (const std::exception& e) {
+        r.message += (r.message.empty() ? "" : "; ") + std::string(e.what());
+      }
     }
     out.push_back(r);
   }
@@ -136,6 +148,7 @@ std::vector<RunRecord> collect(const Manifest& m) {
 std::vector<RunRecord> collect_to_csv(const Manifest& m) {
   auto rows = collect(m);
   write_results_csv((fs::path(m.dir) / "results.csv").string(), rows);
+  write_results_h5((fs::path(m.dir) / "results.h5").string(), rows);
   return rows;
 }
 

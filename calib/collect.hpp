@@ -18,7 +18,7 @@ struct RunSummary {
 RunSummary read_summary(const std::string& run_h5);
 
 std::vector<RunRecord> collect(const Manifest& m);
-/// collect() and write DIR/results.csv; returns the rows.
+/// collect() and write DIR/results.csv and DIR/results.h5 (results_h5.hpp); returns the rows.
 std::vector<RunRecord> collect_to_csv(const Manifest& m);
 
 }  // namespace dd::calib

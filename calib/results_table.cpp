@@ -62,6 +62,7 @@ std::vector<RunRecord> read_results_csv(const std::string& path) {
     if (i < 0) throw InputError(path, "missing column '" + c + "'");
     idx.push_back(i);
   }
+  const int flags_col = t.column("angle_flags");
   std::vector<RunRecord> out;
   for (size_t r = 0; r < t.rows.size(); ++r) {
     const auto& row = t.rows[r];
@@ -85,6 +86,7 @@ std::vector<RunRecord> read_results_csv(const std::string& path) {
     else if (fs == "flow" || fs.empty()) rec.arching = false;
     else throw InputError(path, "line " + std::to_string(line) + ": flow_state '" + fs + "' is not flow|arching");
     rec.message = row[idx[13]];
+    if (flags_col >= 0) rec.angle_flags = row[flags_col];
     out.push_back(rec);
   }
   return out;
@@ -93,11 +95,12 @@ std::vector<RunRecord> read_results_csv(const std::string& path) {
 void write_results_csv(const std::string& path, const std::vector<RunRecord>& rows) {
   CsvTable t;
   t.header = results_columns();
+  t.header.push_back("angle_flags");
   for (const auto& r : rows) {
     t.rows.push_back({r.run_id, to_string(r.status), fmt(r.slot_width_m), fmt(r.friction_pp),
                       fmt(r.rolling_friction), fmt(r.ced_j_m3), fmt(r.aed_j_m3), fmt(r.mass_loss_kg),
                       fmt(r.shear_angle_left_deg), fmt(r.shear_angle_right_deg), fmt(r.aor_left_deg),
-                      fmt(r.aor_right_deg), r.arching ? "arching" : "flow", r.message});
+                      fmt(r.aor_right_deg), r.arching ? "arching" : "flow", r.message, r.angle_flags});
   }
   write_csv(path, t);
 }

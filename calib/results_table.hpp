@@ -25,9 +25,10 @@ struct RunRecord {
   double aor_right_deg = 0;
   bool arching = false;              ///< flow_state == "arching"
   std::string message;
+  std::string angle_flags;           ///< postproc fit flags, e.g. "aor_left:heap_too_small" (optional column)
 };
 
-/// Column names in table order (the required ones).
+/// Column names in table order (the required ones); `angle_flags` follows them and is optional on reading.
 const std::vector<std::string>& results_columns();
 
 /// Reads a results CSV; throws InputError naming the file, line and column of a bad value or missing column.

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "bounds_sweep.hpp"
 #include "collect.hpp"
 #include "design.hpp"
 #include "errors.hpp"
@@ -19,6 +20,8 @@ struct Options {
   int procs = 1, threads = 1, max_runs = -1, index = -1, max_parallel = 0;
   std::string partition, time_limit = "04:00:00";
   bool quiet = false;
+  std::vector<double> wide;
+  double ced_min = 1e4, ced_max = 1e7, rel_tol = 0.05;
 };
 
 std::string exe_path() {
@@ -63,7 +66,17 @@ int main(int argc, char** argv) {
   slurm_cmd->add_option("--time", o.time_limit, "time limit per task");
   auto* collect_cmd = app.add_subcommand("collect", "build DIR/results.csv from the run files");
   collect_cmd->add_option("dir", o.dir, "sweep folder")->required();
-  for (auto* c : {run_cmd, one_cmd, slurm_cmd}) {
+  auto* bounds_cmd = app.add_subcommand("bounds", "bisect CED at the corners of the mu_pp x mu_r field (resumable)");
+  bounds_cmd->add_option("design", o.design, "design file (TOML): field from its friction_pp/rolling_friction axes")
+      ->required();
+  bounds_cmd->add_option("--out", o.dir, "folder for the runs (reused on a repeated call)")->required();
+  bounds_cmd->add_option("--wide", o.wide, "wide openings, m (default: the design's openings)")->delimiter(',');
+  bounds_cmd->add_option("--ced-min", o.ced_min, "bracket low end, J/m3 (everything must flow there)")
+      ->check(CLI::PositiveNumber);
+  bounds_cmd->add_option("--ced-max", o.ced_max, "bracket high end, J/m3 (lowest-friction corner must arch)")
+      ->check(CLI::PositiveNumber);
+  bounds_cmd->add_option("--rel-tol", o.rel_tol, "stop when hi/lo - 1 < this")->check(CLI::Range(1e-6, 10.0));
+  for (auto* c : {run_cmd, one_cmd, slurm_cmd, bounds_cmd}) {
     c->add_option("-T,--threads", o.threads, "threads per run")->check(CLI::PositiveNumber);
     c->add_option("--solver", o.solver, "dem-run executable (default: next to dem-sweep)");
   }
@@ -98,6 +111,21 @@ int main(int argc, char** argv) {
       so.partition = o.partition;
       so.time_limit = o.time_limit;
       std::printf("%s\n", emit_slurm(read_manifest(o.dir), so).c_str());
+    } else if (*bounds_cmd) {
+      BoundsOptions bo;
+      bo.dir = o.dir;
+      bo.wide_openings = o.wide;
+      bo.ced_min_j_m3 = o.ced_min;
+      bo.ced_max_j_m3 = o.ced_max;
+      bo.rel_tol = o.rel_tol;
+      bo.run = run_options(o);
+      bo.run.progress = false;
+      const BoundsResult r = run_ced_bounds(read_design(o.design), bo);
+      std::printf("field mu_pp [%g, %g] x mu_r [%g, %g]; %d evaluations, %d new solver runs (log: %s/bounds.csv)\n",
+                  r.field.x0, r.field.x1, r.field.y0, r.field.y1, r.bounds.evaluations, r.solver_runs, o.dir.c_str());
+      std::printf("lower_ced_j_m3 = %.6g   # below: every corner flows at every wide opening\n", r.bounds.lower_j_m3);
+      std::printf("upper_ced_j_m3 = %.6g   # above: the lowest-friction corner arches at every wide opening\n",
+                  r.bounds.upper_j_m3);
     } else if (*collect_cmd) {
       const auto rows = collect_to_csv(read_manifest(o.dir));
       size_t ok = 0;

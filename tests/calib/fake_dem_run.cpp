@@ -4,8 +4,11 @@
 // $FAKE_DEM_ABORT_ON_CALL=k: abort() on the k-th call (counted in the log) without writing a file.
 // $FAKE_DEM_UNSTABLE_MU_PP=x: exit 3 with status "unstable" when mu_pp >= x.
 // $FAKE_DEM_FAIL_MU_R=x: exit 1 without a file when mu_r >= x.
+// $FAKE_DEM_CED_SCALE=S (J/m^3): mass_loss_kg is multiplied by max(0, 1 - CED / S), CED from the key ending in
+//   ced_j_m3 (for dem-sweep bounds); unset: no CED dependence.
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -71,7 +74,13 @@ int main(int argc, char** argv) {
   const double slot = set.count("apparatus.slot_width_m") ? set["apparatus.slot_width_m"] : 0.15;
   if (mu_r >= env_or("FAKE_DEM_FAIL_MU_R", 1e300)) return 1;
   const bool unstable = mu_pp >= env_or("FAKE_DEM_UNSTABLE_MU_PP", 1e300);
-  const double mass = 10 * slot / 0.15 * (1.5 - mu_pp - 0.5 * mu_r);
+  double mass = 10 * slot / 0.15 * (1.5 - mu_pp - 0.5 * mu_r);
+  if (const double scale = env_or("FAKE_DEM_CED_SCALE", 0); scale > 0) {
+    double ced = 0;
+    for (const auto& [k, v] : set)
+      if (k.size() >= 8 && k.compare(k.size() - 8, 8, "ced_j_m3") == 0) ced = v;
+    mass *= std::max(0.0, 1 - ced / scale);
+  }
   const std::string part = out + ".part";
   const hid_t f = H5Fcreate(part.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (f < 0) return 1;

@@ -1,4 +1,6 @@
 // dem-sweep plan / run / resume / collect / emit-slurm against the fake solver (fake_dem_run.cpp).
+#include <hdf5.h>
+
 #include <catch2/catch.hpp>
 #include <cstdlib>
 #include <filesystem>
@@ -212,7 +214,8 @@ TEST_CASE("collect keeps unstable and failed rows with their status", "[sweep][c
       CHECK(r.ced_j_m3 == 7e5);
       CHECK(r.aed_j_m3 == 7e5);
       CHECK(r.arching == (r.mass_loss_kg < 1));
-      CHECK(std::isnan(r.aor_left_deg));  // angles bridge not wired yet
+      CHECK(std::isnan(r.aor_left_deg));  // the fake's run files have no snapshot: NaN angles, reason in the message
+      CHECK(r.message.find("angles: ") != std::string::npos);
     } else if (r.status == RunStatus::unstable) {
       ++unstable;
       CHECK(r.friction_pp == 0.9);
@@ -224,6 +227,29 @@ TEST_CASE("collect keeps unstable and failed rows with their status", "[sweep][c
     }
   }
   CHECK(ok == 4);        // mu_pp in {0.3, 0.6}, mu_r = 0.4, 2 openings
+  // results.h5: one dataset per column, same rows and order as the CSV.
+  const hid_t f = H5Fopen((d / "s" / "results.h5").string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  for (const auto& c : results_columns()) CHECK(H5Lexists(f, c.c_str(), H5P_DEFAULT) > 0);
+  const hid_t ds = H5Dopen2(f, "mass_loss_kg", H5P_DEFAULT);
+  std::vector<double> mass(12, -1);
+  const hid_t sp = H5Dget_space(ds);
+  CHECK(H5Sget_simple_extent_npoints(sp) == 12);
+  H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, mass.data());
+  for (size_t i = 0; i < 12; ++i) CHECK((std::isnan(mass[i]) ? std::isnan(back[i].mass_loss_kg) : mass[i] == Approx(back[i].mass_loss_kg)));
+  H5Sclose(sp);
+  H5Dclose(ds);
+  const hid_t st = H5Dopen2(f, "status", H5P_DEFAULT);
+  std::vector<char*> status(12, nullptr);
+  const hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, H5T_VARIABLE);
+  H5Tset_cset(t, H5T_CSET_UTF8);
+  REQUIRE(H5Dread(st, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, status.data()) >= 0);
+  for (size_t i = 0; i < 12; ++i) CHECK(std::string(status[i]) == to_string(back[i].status));
+  for (char* p : status) H5free_memory(p);
+  H5Tclose(t);
+  H5Dclose(st);
+  H5Fclose(f);
   CHECK(unstable == 2);  // mu_pp = 0.9, mu_r = 0.4
   CHECK(failed == 6);    // mu_r = 0.9
 }
