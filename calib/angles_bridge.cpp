@@ -6,11 +6,15 @@
 
 namespace dd::calib {
 
-AngleResult measure_angles(const std::string& run_h5) {
+AngleResult measure_angles(const std::string& run_h5, const AngleOptions& options) {
   namespace pp = dd::postproc;
   pp::DrawdownAngles a;
   try {
-    a = pp::measure_run_angles(run_h5);
+    pp::BandOptions bands;
+    bands.band_width_diameters = options.band_width_diameters;
+    bands.slice_thickness_diameters = options.slice_thickness_diameters;
+    bands.validate();
+    a = pp::measure_run_angles(run_h5, "", {}, bands);
   } catch (const pp::Error& e) {
     throw RunError(std::string("angles: ") + e.what());  // what() names the file
   }

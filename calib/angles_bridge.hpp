@@ -13,8 +13,14 @@ struct AngleResult {
   std::string flags;
 };
 
-/// Measures the angles of the final snapshot (/snapshots@final) of `run_h5` with postproc's default options
+/// Profile resolution of the measurement (postproc BandOptions), in particle diameters.
+struct AngleOptions {
+  double band_width_diameters = 1.0;       ///< postproc default; 0.5 for small rigs (few particles per slope)
+  double slice_thickness_diameters = 4.0;  ///< depth slices averaged per band
+};
+
+/// Measures the angles of the final snapshot (/snapshots@final) of `run_h5` with postproc's fit defaults
 /// (docs/angles.md). Throws RunError naming the file when the snapshot cannot be read or measured.
-AngleResult measure_angles(const std::string& run_h5);
+AngleResult measure_angles(const std::string& run_h5, const AngleOptions& options = {});
 
 }  // namespace dd::calib

@@ -28,6 +28,7 @@ bool read_string_attr(hid_t obj, const char* name, std::string& out) {
     char* s = nullptr;
     const hid_t mt = H5Tcopy(H5T_C_S1);
     H5Tset_size(mt, H5T_VARIABLE);
+    H5Tset_cset(mt, H5Tget_cset(t));  // dem-run writes UTF-8; HDF5 does not convert between ASCII and UTF-8
     ok = H5Aread(a, mt, &s) >= 0 && s;
     if (ok) out = s;
     if (s) H5free_memory(s);
@@ -37,6 +38,7 @@ bool read_string_attr(hid_t obj, const char* name, std::string& out) {
     std::string buf(n, '\0');
     const hid_t mt = H5Tcopy(H5T_C_S1);
     H5Tset_size(mt, n);
+    H5Tset_cset(mt, H5Tget_cset(t));
     ok = H5Aread(a, mt, buf.data()) >= 0;
     H5Tclose(mt);
     out = buf.substr(0, buf.find('\0'));
@@ -93,7 +95,7 @@ RunSummary read_summary(const std::string& path) {
   return s;
 }
 
-std::vector<RunRecord> collect(const Manifest& m) {
+std::vector<RunRecord> collect(const Manifest& m, const AngleOptions& angles) {
   std::vector<RunRecord> out;
   for (const auto& row : m.rows) {
     RunRecord r;
@@ -130,7 +132,7 @@ std::vector<RunRecord> collect(const Manifest& m) {
     // keeps its status and mass loss, with NaN angles and the reason in the message.
     if (r.status == RunStatus::ok) {
       try {
-        const AngleResult a = measure_angles(h5);
+        const AngleResult a = measure_angles(h5, angles);
         r.shear_angle_left_deg = a.shear_angle_left_deg;
         r.shear_angle_right_deg = a.shear_angle_right_deg;
         r.aor_left_deg = a.aor_left_deg;
@@ -145,8 +147,8 @@ std::vector<RunRecord> collect(const Manifest& m) {
   return out;
 }
 
-std::vector<RunRecord> collect_to_csv(const Manifest& m) {
-  auto rows = collect(m);
+std::vector<RunRecord> collect_to_csv(const Manifest& m, const AngleOptions& angles) {
+  auto rows = collect(m, angles);
   write_results_csv((fs::path(m.dir) / "results.csv").string(), rows);
   write_results_h5((fs::path(m.dir) / "results.h5").string(), rows);
   return rows;

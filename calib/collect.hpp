@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "angles_bridge.hpp"
 #include "manifest.hpp"
 #include "results_table.hpp"
 
@@ -17,8 +18,8 @@ struct RunSummary {
 /// Throws RunError naming the file when it cannot be read or lacks mass_loss_kg / flow_state.
 RunSummary read_summary(const std::string& run_h5);
 
-std::vector<RunRecord> collect(const Manifest& m);
+std::vector<RunRecord> collect(const Manifest& m, const AngleOptions& angles = {});
 /// collect() and write DIR/results.csv and DIR/results.h5 (results_h5.hpp); returns the rows.
-std::vector<RunRecord> collect_to_csv(const Manifest& m);
+std::vector<RunRecord> collect_to_csv(const Manifest& m, const AngleOptions& angles = {});
 
 }  // namespace dd::calib

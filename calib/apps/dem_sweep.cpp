@@ -22,6 +22,7 @@ struct Options {
   bool quiet = false;
   std::vector<double> wide;
   double ced_min = 1e4, ced_max = 1e7, rel_tol = 0.05;
+  dd::calib::AngleOptions angles;
 };
 
 std::string exe_path() {
@@ -66,6 +67,10 @@ int main(int argc, char** argv) {
   slurm_cmd->add_option("--time", o.time_limit, "time limit per task");
   auto* collect_cmd = app.add_subcommand("collect", "build DIR/results.csv from the run files");
   collect_cmd->add_option("dir", o.dir, "sweep folder")->required();
+  collect_cmd->add_option("--band-width", o.angles.band_width_diameters,
+                          "angle profiles: band width, particle diameters (0.5 for small rigs)")->capture_default_str();
+  collect_cmd->add_option("--slice", o.angles.slice_thickness_diameters,
+                          "angle profiles: depth slice thickness, particle diameters")->capture_default_str();
   auto* bounds_cmd = app.add_subcommand("bounds", "bisect CED at the corners of the mu_pp x mu_r field (resumable)");
   bounds_cmd->add_option("design", o.design, "design file (TOML): field from its friction_pp/rolling_friction axes")
       ->required();
@@ -127,7 +132,7 @@ int main(int argc, char** argv) {
       std::printf("upper_ced_j_m3 = %.6g   # above: the lowest-friction corner arches at every wide opening\n",
                   r.bounds.upper_j_m3);
     } else if (*collect_cmd) {
-      const auto rows = collect_to_csv(read_manifest(o.dir));
+      const auto rows = collect_to_csv(read_manifest(o.dir), o.angles);
       size_t ok = 0;
       for (const auto& r : rows) ok += r.status == RunStatus::ok;
       std::printf("%zu rows (%zu ok) in %s/results.csv\n", rows.size(), ok, o.dir.c_str());

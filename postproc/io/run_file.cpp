@@ -64,6 +64,7 @@ std::string read_string_attr(hid_t obj, const char* name, const std::string& fil
   if (H5Tis_variable_str(t.get()) > 0) {
     H5Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
     H5Tset_size(mem.get(), H5T_VARIABLE);
+    H5Tset_cset(mem.get(), H5Tget_cset(t.get()));  // dem-run writes UTF-8; HDF5 does not convert ASCII <-> UTF-8
     char* s = nullptr;
     if (H5Aread(a.get(), mem.get(), &s) < 0) throw InputError(file, "cannot read attribute " + where + " " + name);
     std::string out = s ? s : "";
@@ -74,6 +75,7 @@ std::string read_string_attr(hid_t obj, const char* name, const std::string& fil
   std::string buf(n, '\0');
   H5Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
   H5Tset_size(mem.get(), n);
+  H5Tset_cset(mem.get(), H5Tget_cset(t.get()));
   if (H5Aread(a.get(), mem.get(), buf.data()) < 0)
     throw InputError(file, "cannot read attribute " + where + " " + name);
   return buf.substr(0, buf.find('\0'));

@@ -26,12 +26,15 @@ void attr_double(hid_t g, const char* name, double v) {
   H5Sclose(sp);
 }
 
+/// Variable-length UTF-8, as dem-run writes its string attributes (solver/io/h5.cpp).
 void attr_string(hid_t g, const char* name, const std::string& v) {
   const hid_t sp = H5Screate(H5S_SCALAR);
   const hid_t t = H5Tcopy(H5T_C_S1);
-  H5Tset_size(t, v.size() + 1);
+  H5Tset_size(t, H5T_VARIABLE);
+  H5Tset_cset(t, H5T_CSET_UTF8);
   const hid_t a = H5Acreate2(g, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
-  H5Awrite(a, t, v.c_str());
+  const char* p = v.c_str();
+  H5Awrite(a, t, &p);
   H5Aclose(a);
   H5Tclose(t);
   H5Sclose(sp);
