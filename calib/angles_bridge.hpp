@@ -1,6 +1,7 @@
 #pragma once
 /// Bridge to the post-processing library (dd_postproc): shear and repose angles of a run file's final snapshot.
 /// Data flow: solver (run file) -> postproc (profiles, slope fits) -> calib (results table).
+#include <limits>
 #include <string>
 
 namespace dd::calib {
@@ -17,6 +18,9 @@ struct AngleResult {
 struct AngleOptions {
   double band_width_diameters = 1.0;       ///< postproc default; 0.5 for small rigs (few particles per slope)
   double slice_thickness_diameters = 4.0;  ///< depth slices averaged per band
+  /// Particles faster than this (m/s, from the snapshot's velocity_m_s) are left out of the profiles: a run still
+  /// discharging at its last snapshot would otherwise measure the falling stream as the heap crest. Infinity = off.
+  double max_speed_m_s = 0.2;
 };
 
 /// Measures the angles of the final snapshot (/snapshots@final) of `run_h5` with postproc's fit defaults

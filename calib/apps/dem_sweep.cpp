@@ -71,6 +71,8 @@ int main(int argc, char** argv) {
                           "angle profiles: band width, particle diameters (0.5 for small rigs)")->capture_default_str();
   collect_cmd->add_option("--slice", o.angles.slice_thickness_diameters,
                           "angle profiles: depth slice thickness, particle diameters")->capture_default_str();
+  collect_cmd->add_option("--max-speed", o.angles.max_speed_m_s,
+                          "angle profiles: leave out particles faster than this, m/s (inf = off)")->capture_default_str();
   auto* bounds_cmd = app.add_subcommand("bounds", "bisect CED at the corners of the mu_pp x mu_r field (resumable)");
   bounds_cmd->add_option("design", o.design, "design file (TOML): field from its friction_pp/rolling_friction axes")
       ->required();
