@@ -29,6 +29,8 @@ namespace {
 
 constexpr double kRelMatch = 1e-6;  ///< relative tolerance for equal CED, AED and opening values
 bool same(double a, double b) { return std::abs(a - b) <= kRelMatch * std::max({1.0, std::abs(a), std::abs(b)}); }
+/// Grouping key match: NaN (a parameter that was not swept, e.g. AED left at the case's default) equals NaN.
+bool same_key(double a, double b) { return (std::isnan(a) && std::isnan(b)) || same(a, b); }
 
 Field bounding_field(const std::vector<RunRecord>& runs) {
   Field f{std::numeric_limits<double>::max(), -std::numeric_limits<double>::max(),
@@ -207,7 +209,7 @@ IsoResult analyse(const std::vector<RunRecord>& runs, const Measurements& m, con
   std::vector<std::vector<const RunRecord*>> groups;
   for (const auto& r : runs) {
     auto g = std::find_if(groups.begin(), groups.end(), [&](const auto& grp) {
-      return same(grp.front()->ced_j_m3, r.ced_j_m3) && same(grp.front()->aed_j_m3, r.aed_j_m3);
+      return same_key(grp.front()->ced_j_m3, r.ced_j_m3) && same_key(grp.front()->aed_j_m3, r.aed_j_m3);
     });
     if (g == groups.end()) groups.push_back({&r});
     else g->push_back(&r);
