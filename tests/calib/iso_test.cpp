@@ -1,5 +1,6 @@
 // dem-iso analysis on analytic response planes whose bands, overlap and best point are known exactly.
 #include <catch2/catch.hpp>
+#include <limits>
 #include <cmath>
 #include <random>
 
@@ -186,4 +187,16 @@ TEST_CASE("thin-plate RBF reproduces a smooth function with small LOO error", "[
 TEST_CASE("bilinear on a non-grid is rejected", "[rbf]") {
   std::vector<Sample> s = {{0, 0, 1}, {1, 0, 1}, {0, 1, 1}};
   CHECK_THROWS_AS(fit_surface(s, Field{0, 1, 0, 1}, SurfaceKind::bilinear), std::runtime_error);
+}
+
+TEST_CASE("runs without an AED column value (NaN: not swept) form one group per CED", "[iso]") {
+  auto runs = grid_runs(5, 0.15, 9e5, kMass, kAor);
+  const auto low = grid_runs(5, 0.15, 0, kMass, kAor);
+  runs.insert(runs.end(), low.begin(), low.end());
+  for (auto& r : runs) r.aed_j_m3 = std::numeric_limits<double>::quiet_NaN();
+  const IsoResult r = analyse(runs, one_opening(), IsoOptions{});
+  REQUIRE(r.ceds.size() == 2);
+  CHECK(r.ceds[0].ced_j_m3 == 0);
+  CHECK(r.ceds[1].ced_j_m3 == 9e5);
+  CHECK(r.ceds[0].verdict == OverlapVerdict::unique);
 }
