@@ -10,6 +10,7 @@ packages=(
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-calib3d-dev
   libcairo2-dev fonts-dejavu-core
   python3-h5py python3-numpy
+  slurm-wlm munge
 )
 missing=()
 for p in "${packages[@]}"; do
