@@ -230,7 +230,10 @@ void Simulation::compute_forces_impl() {
         const double dist2 = dx.squaredNorm();
         ContactHistory& h = nlist_.history[static_cast<std::size_t>(k)];
         if (dist2 >= rsum * rsum) {
-          h = ContactHistory{};  // memory cleared at separation
+          // Memory cleared at separation; test first, so entries that stay apart cost no store.
+          if (h.shear.x() != 0.0 || h.shear.y() != 0.0 || h.shear.z() != 0.0 || h.rolling.x() != 0.0 ||
+              h.rolling.y() != 0.0 || h.rolling.z() != 0.0)
+            h = ContactHistory{};
           continue;
         }
         const double dist = std::sqrt(dist2);
