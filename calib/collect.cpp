@@ -1,6 +1,5 @@
 #include "collect.hpp"
 
-#include <hdf5.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -9,6 +8,8 @@
 #include <limits>
 
 #include "angles_bridge.hpp"
+#include "core/errors.hpp"
+#include "io/h5.hpp"
 #include "errors.hpp"
 #include "results_h5.hpp"
 
@@ -17,44 +18,6 @@ namespace dd::calib {
 namespace fs = std::filesystem;
 
 namespace {
-
-/// Reads a string attribute (fixed or variable length); empty optional if absent.
-bool read_string_attr(hid_t obj, const char* name, std::string& out) {
-  if (H5Aexists(obj, name) <= 0) return false;
-  const hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
-  const hid_t t = H5Aget_type(a);
-  bool ok = H5Tget_class(t) == H5T_STRING;
-  if (ok && H5Tis_variable_str(t) > 0) {
-    char* s = nullptr;
-    const hid_t mt = H5Tcopy(H5T_C_S1);
-    H5Tset_size(mt, H5T_VARIABLE);
-    H5Tset_cset(mt, H5Tget_cset(t));  // dem-run writes UTF-8; HDF5 does not convert between ASCII and UTF-8
-    ok = H5Aread(a, mt, &s) >= 0 && s;
-    if (ok) out = s;
-    if (s) H5free_memory(s);
-    H5Tclose(mt);
-  } else if (ok) {
-    const size_t n = H5Tget_size(t);
-    std::string buf(n, '\0');
-    const hid_t mt = H5Tcopy(H5T_C_S1);
-    H5Tset_size(mt, n);
-    H5Tset_cset(mt, H5Tget_cset(t));
-    ok = H5Aread(a, mt, buf.data()) >= 0;
-    H5Tclose(mt);
-    out = buf.substr(0, buf.find('\0'));
-  }
-  H5Tclose(t);
-  H5Aclose(a);
-  return ok;
-}
-
-bool read_double_attr(hid_t obj, const char* name, double& out) {
-  if (H5Aexists(obj, name) <= 0) return false;
-  const hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
-  const bool ok = H5Aread(a, H5T_NATIVE_DOUBLE, &out) >= 0;
-  H5Aclose(a);
-  return ok;
-}
 
 /// Value of the assignment whose key ends in `.leaf` (or is `leaf`); NaN if none.
 double leaf_value(const Assignment& a, const std::string& leaf) {
@@ -68,30 +31,22 @@ double leaf_value(const Assignment& a, const std::string& leaf) {
 }  // namespace
 
 RunSummary read_summary(const std::string& path) {
-  H5E_auto2_t old_fn;
-  void* old_data;
-  H5Eget_auto2(H5E_DEFAULT, &old_fn, &old_data);
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions, not stderr dumps
-  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  // The solver's own HDF5 helpers: one reader of its file format, strings in the encoding it writes.
   RunSummary s;
-  std::string err;
-  if (f < 0) {
-    err = "cannot open run file";
-  } else {
-    const hid_t g = H5Lexists(f, "summary", H5P_DEFAULT) > 0 ? H5Gopen2(f, "summary", H5P_DEFAULT) : -1;
-    if (g < 0) {
-      err = "no /summary group";
-    } else {
-      read_string_attr(g, "status", s.status);
-      read_string_attr(g, "message", s.message);
-      if (!read_double_attr(g, "mass_loss_kg", s.mass_loss_kg)) err = "/summary lacks mass_loss_kg";
-      else if (!read_string_attr(g, "flow_state", s.flow_state)) err = "/summary lacks flow_state";
-      H5Gclose(g);
-    }
-    H5Fclose(f);
+  try {
+    auto f = h5::open_file(path);
+    if (!h5::exists(f, "summary")) throw RunError(path + ": no /summary group");
+    auto g = h5::open_group(f, "summary");
+    if (h5::has_attr(g, "status")) s.status = h5::read_attr_string(g, "status");
+    if (h5::has_attr(g, "message")) s.message = h5::read_attr_string(g, "message");
+    if (!h5::has_attr(g, "mass_loss_kg")) throw RunError(path + ": /summary lacks mass_loss_kg");
+    s.mass_loss_kg = h5::read_attr_double(g, "mass_loss_kg");
+    if (!h5::has_attr(g, "flow_state")) throw RunError(path + ": /summary lacks flow_state");
+    s.flow_state = h5::read_attr_string(g, "flow_state");
+  } catch (const dd::IoError& e) {
+    const std::string what = e.what();
+    throw RunError(what.rfind(path, 0) == 0 ? what : path + ": " + what);
   }
-  H5Eset_auto2(H5E_DEFAULT, old_fn, old_data);
-  if (!err.empty()) throw RunError(path + ": " + err);
   return s;
 }
 

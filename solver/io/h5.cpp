@@ -90,6 +90,8 @@ bool exists(hid_t parent, const std::string& path) {
   return H5Lexists(parent, path.c_str(), H5P_DEFAULT) > 0;
 }
 
+bool has_attr(hid_t obj, const std::string& name) { return H5Aexists(obj, name.c_str()) > 0; }
+
 void write_attr(hid_t obj, const std::string& name, double value) {
   Handle space(checked(H5Screate(H5S_SCALAR), "dataspace"));
   Handle a(checked(H5Acreate2(obj, name.c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT), "attribute " + name));
