@@ -35,6 +35,20 @@ struct RectWall {
   }
 };
 
+/// A rectangle of half-extents half_u along u and half_v along v around `centre`, with a wall material index.
+inline RectWall make_rect_wall(std::string name, const Vec3& centre, const Vec3& u, double half_u, const Vec3& v,
+                               double half_v, int material = 0) {
+  RectWall w;
+  w.name = std::move(name);
+  w.centre = centre;
+  w.u = u;
+  w.v = v;
+  w.half_u = half_u;
+  w.half_v = half_v;
+  w.material = material;
+  return w;
+}
+
 /// An axis-aligned box in which every particle must stay (the guard for lost particles).
 struct DomainBox {
   Vec3 lo = Vec3::Zero();

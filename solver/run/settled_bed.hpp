@@ -55,22 +55,12 @@ inline Simulation make_bed(const BedSpec& b) {
   st.cohesion = c.contact.cohesion_model;
   st.dt_s = b.dt_s;
   st.threads = b.threads;
-  auto wall = [](const char* name, Vec3 centre, Vec3 u, double hu, Vec3 v, double hv) {
-    RectWall w;
-    w.name = name;
-    w.centre = centre;
-    w.u = u;
-    w.v = v;
-    w.half_u = hu;
-    w.half_v = hv;
-    return w;
-  };
   const Vec3 ex = Vec3::UnitX(), ey = Vec3::UnitY(), ez = Vec3::UnitZ();
-  st.walls = {wall("floor", {0, 0, 0}, ex, wx / 2, ey, wy / 2),
-              wall("left", {-wx / 2, 0, h / 2}, ey, wy / 2, ez, h / 2),
-              wall("right", {wx / 2, 0, h / 2}, ey, wy / 2, ez, h / 2),
-              wall("front", {0, -wy / 2, h / 2}, ex, wx / 2, ez, h / 2),
-              wall("back", {0, wy / 2, h / 2}, ex, wx / 2, ez, h / 2)};
+  st.walls = {make_rect_wall("floor", {0, 0, 0}, ex, wx / 2, ey, wy / 2),
+              make_rect_wall("left", {-wx / 2, 0, h / 2}, ey, wy / 2, ez, h / 2),
+              make_rect_wall("right", {wx / 2, 0, h / 2}, ey, wy / 2, ez, h / 2),
+              make_rect_wall("front", {0, -wy / 2, h / 2}, ex, wx / 2, ez, h / 2),
+              make_rect_wall("back", {0, wy / 2, h / 2}, ex, wx / 2, ez, h / 2)};
   st.domain.lo = Vec3(-wx / 2 - s, -wy / 2 - s, -s);
   st.domain.hi = Vec3(wx / 2 + s, wy / 2 + s, h + s);
   SeededStream rng(b.seed);
