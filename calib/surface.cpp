@@ -144,14 +144,19 @@ std::vector<Sample> merge_duplicates(const std::vector<Sample>& s, const Field& 
   return out;
 }
 
-bool is_full_grid(const std::vector<Sample>& m, const Field& f) {
+/// Distinct mu_pp and mu_r values of the samples (within the field's tolerance), sorted.
+std::pair<std::vector<double>, std::vector<double>> grid_axes(const std::vector<Sample>& m, const Field& f) {
   const double tol = tol_of(f);
   std::vector<double> xs, ys;
   for (const auto& s : m) {
     xs.push_back(s.x);
     ys.push_back(s.y);
   }
-  const auto ux = unique_sorted(xs, tol), uy = unique_sorted(ys, tol);
+  return {unique_sorted(xs, tol), unique_sorted(ys, tol)};
+}
+
+bool is_full_grid(const std::vector<Sample>& m, const Field& f) {
+  const auto [ux, uy] = grid_axes(m, f);
   return ux.size() >= 2 && uy.size() >= 2 && ux.size() * uy.size() == m.size();
 }
 
@@ -165,12 +170,7 @@ std::unique_ptr<Surface> fit_surface(const std::vector<Sample>& samples, const F
                              " points do not form one); use --surface rbf");
   if (grid && kind != SurfaceKind::rbf) {
     const double tol = tol_of(f);
-    std::vector<double> xs, ys;
-    for (const auto& s : m) {
-      xs.push_back(s.x);
-      ys.push_back(s.y);
-    }
-    const auto ux = unique_sorted(xs, tol), uy = unique_sorted(ys, tol);
+    const auto [ux, uy] = grid_axes(m, f);
     std::vector<double> v(ux.size() * uy.size());
     for (const auto& s : m) v[find(uy, s.y, tol) * ux.size() + find(ux, s.x, tol)] = s.v;
     return std::make_unique<BilinearSurface>(ux, uy, v);
