@@ -169,6 +169,7 @@ struct BaseSweep {
   std::vector<double> openings;
   std::vector<RunRecord> records;
   std::vector<std::map<std::string, double>> params;  ///< per record
+  int seeds_per_node = 1;  ///< distinct run.seed values (each node has every seed)
 };
 
 BaseSweep read_base_sweep(const std::string& dir) {
@@ -188,6 +189,10 @@ BaseSweep read_base_sweep(const std::string& dir) {
   }
   if (!col.count(kSlotKey)) throw InputError(dir + "/manifest.csv", std::string("the sweep does not vary ") + kSlotKey);
   std::vector<std::string> varying;
+  if (col.count(kSeedKey)) {
+    const std::set<std::string> seeds(col[kSeedKey].begin(), col[kSeedKey].end());
+    b.seeds_per_node = static_cast<int>(seeds.size());
+  }
   for (const auto& k : m.keys) {
     if (k == kSlotKey || k == kSeedKey) continue;
     std::set<std::string> vals(col[k].begin(), col[k].end());
@@ -272,6 +277,8 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
   for (size_t k = 0; k < base.keys.size(); ++k) d.base_axes[base.keys[k]] = base.axes[k];
   d.tied = base.tied;
   d.fixed = base.fixed;
+  d.base_seeds_per_node = base.seeds_per_node;
+  d.confirm_seeds_per_point = static_cast<int>(cfg.confirm_seeds.size());
   fs::create_directories(in.out_dir);
   const size_t nk = base.keys.size();
 
@@ -371,6 +378,26 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
     return static_cast<const RunRecord*>(nullptr);
   };
   {
+    // sigma of each datum: the standard error of a difference of two means, sqrt(s_meas^2 / reps + s_sim^2 / n).
+    // s_meas is the measured repetition scatter, pooled per observable over the openings (relative for mass loss
+    // and flow rate, in degrees for angles): 3 repetitions alone give 2 degrees of freedom. s_sim is the seed
+    // scatter of the noise runs at the base optimum, n the seeds a prediction averages. Dividing by n matters: a
+    // fit pushed into the bistable (arching-or-flowing) regime scatters widely, and one-seed units hid its misfit.
+    auto relative = [](Observable o) { return o == Observable::mass_loss || o == Observable::flow_rate; };
+    auto target_of = [&](const Datum& x) -> const Target* {
+      for (const auto& tg : meas.openings[x.opening].targets)
+        if (tg.observable == x.observable) return &tg;
+      return nullptr;
+    };
+    std::map<Observable, std::pair<double, int>> pooled;  // sum of variances, count
+    for (const auto& x : d.data) {
+      const Target* tg = target_of(x);
+      if (!tg || !std::isfinite(tg->rep_std) || tg->reps < 2) continue;
+      const double v = relative(x.observable) ? tg->rep_std / std::abs(x.measured) : tg->rep_std;
+      if (!std::isfinite(v)) continue;
+      pooled[x.observable].first += v * v;
+      pooled[x.observable].second += 1;
+    }
     std::vector<Datum> kept;
     std::vector<GridSurface> kept_surf;
     for (size_t i = 0; i < d.data.size(); ++i) {
@@ -381,11 +408,23 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
       const double m = mean_finite(v, &n);
       if (n < 2) { d.dropped.push_back(x.label() + ": fewer than 2 noise runs gave a value"); continue; }
       const double sd = std_finite(v);
-      const auto& t = meas.openings[x.opening];
-      double rep_var = 0;
-      for (const auto& tg : t.targets)
-        if (tg.observable == x.observable && std::isfinite(tg.rep_std)) rep_var = tg.rep_std * tg.rep_std / tg.reps;
-      x.sigma = std::max(std::sqrt(sd * sd + rep_var), floor_sigma(cfg, x.observable, x.measured));
+      const Target* tg = target_of(x);
+      const auto pit = pooled.find(x.observable);
+      double s_meas = 0, reps = 0;
+      if (pit != pooled.end() && tg && tg->reps >= 2) {
+        const double p = std::sqrt(pit->second.first / pit->second.second);
+        s_meas = relative(x.observable) ? p * std::abs(x.measured) : p;
+        reps = tg->reps;
+      }
+      auto sigma_for = [&](double n_pred) {
+        const double var = sd * sd / n_pred + (reps > 0 ? s_meas * s_meas / reps : 0.0);
+        return std::max(std::sqrt(var), floor_sigma(cfg, x.observable, x.measured));
+      };
+      x.sigma = sigma_for(base.seeds_per_node);
+      x.sigma_confirm = sigma_for(static_cast<double>(cfg.confirm_seeds.size()));
+      x.sigma_noise_mean = sigma_for(static_cast<double>(n));
+      x.rep_scatter = s_meas;
+      x.rep_scatter_pooled = reps > 0;
       d.noise_mean.push_back(m);
       d.noise_std.push_back(sd);
       kept.push_back(x);
@@ -431,6 +470,19 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
     else if (under + ok == n && under > 0) s = name + (under == n ? " under-predicted at every opening" : " under-predicted where not matched");
     else s = name + " mixed: over-predicted at some openings, under-predicted at others";
     d.pattern.push_back(s + " (" + detail + ")");
+    // A second misfit a mean hides: the base optimum scattering far more than the measured repetitions (a fit
+    // pushed into the bistable arching-or-flowing regime). A hint, not a test: with 3 runs against a pooled
+    // scatter, a factor 2 in standard deviation happens by chance in about 8 % of data (F with 2 and 6 dof).
+    std::string wide;
+    for (size_t i : idx)
+      if (d.data[i].rep_scatter_pooled && d.noise_std[i] > 2 * d.data[i].rep_scatter) {
+        char mm[64];
+        std::snprintf(mm, sizeof mm, "%.1fx at %.0f mm", d.noise_std[i] / d.data[i].rep_scatter,
+                      d.data[i].slot_width_m * 1000);
+        wide += (wide.empty() ? "" : ", ") + std::string(mm);
+      }
+    if (!wide.empty())
+      d.pattern.push_back(name + ": the base optimum's runs scatter more than the measured repetitions (" + wide + ")");
   }
 
   // 3. Leave-one-opening-out folds.
@@ -457,7 +509,7 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
         const size_t i = f.test[j];
         const double p = confirmed ? f.confirmed[j] : f.fit.predicted[i];
         if (!std::isfinite(p)) continue;
-        const double r = (p - d.data[i].measured) / d.data[i].sigma;
+        const double r = (p - d.data[i].measured) / (confirmed ? d.data[i].sigma_confirm : d.data[i].sigma);
         s += r * r;
         ++n;
       }
@@ -647,7 +699,8 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
   const CandidateResult& b = d.candidates[static_cast<size_t>(best)];
   const double e0 = d.base_heldout_error, e0c = d.base_confirmed_error;
   const bool misfit = e0c >= cfg.min_base_error;
-  const bool sur_gain = b.penalised_error <= (1 - cfg.min_rel_gain) * e0 && e0 - b.penalised_error >= cfg.min_abs_gain;
+  const bool sur_gain =
+      b.penalised_error <= (1 - cfg.min_rel_gain) * e0 && e0 - b.penalised_error >= cfg.min_abs_gain_surrogate;
   const bool conf_gain = b.confirmed_error <= (1 - cfg.min_rel_gain) * e0c && e0c - b.confirmed_error >= cfg.min_abs_gain;
   char buf[600];
   if (misfit && sur_gain && conf_gain) {
@@ -655,9 +708,10 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
     d.gain_pct = 100 * (e0c - b.confirmed_error) / e0c;
     std::snprintf(buf, sizeof buf,
                   "%s: held-out error %.2f -> %.2f noise units (surrogate, penalised), %.2f -> %.2f in confirmation "
-                  "runs: a cut of %.0f %%, beyond the noise (thresholds: base >= %.2f, cut >= %.0f %% and >= %.2f units).",
+                  "runs: a cut of %.0f %%, beyond the noise (thresholds: base >= %.2f, cut >= %.0f %% and >= %.2f units "
+                  "confirmed, >= %.2f in the surrogate).",
                   b.candidate.name.c_str(), e0, b.penalised_error, e0c, b.confirmed_error, d.gain_pct,
-                  cfg.min_base_error, 100 * cfg.min_rel_gain, cfg.min_abs_gain);
+                  cfg.min_base_error, 100 * cfg.min_rel_gain, cfg.min_abs_gain, cfg.min_abs_gain_surrogate);
   } else {
     d.named_cause = "none";
     std::string why;
@@ -666,9 +720,10 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
     else why = "the best candidate's gain was not confirmed by the confirmation runs";
     std::snprintf(buf, sizeof buf,
                   "none: %s (base %.2f surrogate / %.2f confirmed noise units; best candidate %s %.2f penalised / "
-                  "%.2f confirmed; thresholds: base >= %.2f, cut >= %.0f %% and >= %.2f units).",
+                  "%.2f confirmed; thresholds: base >= %.2f, cut >= %.0f %% and >= %.2f units confirmed, >= %.2f in the "
+                  "surrogate).",
                   why.c_str(), e0, e0c, b.candidate.name.c_str(), b.penalised_error, b.confirmed_error,
-                  cfg.min_base_error, 100 * cfg.min_rel_gain, cfg.min_abs_gain);
+                  cfg.min_base_error, 100 * cfg.min_rel_gain, cfg.min_abs_gain, cfg.min_abs_gain_surrogate);
   }
   d.verdict = buf;
   write_diagnosis(d, in.out_dir);

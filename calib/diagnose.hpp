@@ -40,7 +40,8 @@ struct DiagnoseConfig {
   std::vector<int> confirm_seeds{21, 22};    ///< runs at the fitted points of the held-out openings
   double min_base_error = 1.5;  ///< base held-out RMS error (noise units) below which nothing is named
   double min_rel_gain = 0.3;    ///< named only if the penalised extended error <= (1 - this) x base error ...
-  double min_abs_gain = 1.0;    ///< ... and lower by at least this many noise units (surrogate and confirmed)
+  double min_abs_gain = 1.0;    ///< ... and lower by at least this many noise units (confirmed) ...
+  double min_abs_gain_surrogate = 1.0;  ///< ... and this many in the surrogate (default: min_abs_gain)
   double rel_noise_floor = 0.02;  ///< error scale at least this fraction of |measured| (mass) ...
   double abs_noise_floor_deg = 0.5;  ///< ... or this many degrees (angles)
   AngleOptions angles;
@@ -63,7 +64,14 @@ struct Datum {
   Observable observable = Observable::mass_loss;
   double measured = 0;
   double half_width = 0;     ///< tolerance band (+-10 % by default)
-  double sigma = 0;          ///< error scale: sqrt(sim seed scatter^2 + rep_std^2 / reps), floored
+  /// Error scales: the standard error of (n-seed mean prediction - measured mean),
+  /// sqrt(rep_scatter^2 / reps + s_sim^2 / n), floored; s_sim is the seed scatter at the base optimum. `sigma`
+  /// has n = seeds per base-sweep node (the surrogate), `sigma_confirm` n = confirmation seeds.
+  double sigma = 0;
+  double sigma_confirm = 0;
+  double sigma_noise_mean = 0;     ///< the same for the mean of the noise runs (n = noise seeds)
+  double rep_scatter = 0;           ///< measured repetition scatter, pooled per observable over the openings
+  bool rep_scatter_pooled = false;  ///< false: the file gives no rep_std (the measurement term is 0)
   std::string label() const;  ///< "mass_loss_kg@0.05"
 };
 
@@ -107,6 +115,8 @@ struct Diagnosis {
   std::map<std::string, double> optimum;  ///< base optimum (bands as scales): the noise runs and deltas are here
   ModelFit base_all;                     ///< base model refitted to every opening with the noise scales
   std::vector<double> noise_mean, noise_std;  ///< per datum, from the noise runs at the base optimum
+  int base_seeds_per_node = 1;                ///< seeds averaged at each base-sweep node (the surrogate's n)
+  int confirm_seeds_per_point = 1;            ///< seeds averaged per confirmation point (the confirmed n)
   std::vector<double> surrogate_at_optimum;   ///< base surrogate at the optimum (vs noise_mean: surrogate error)
   std::vector<FoldResult> base_folds;
   double base_heldout_error = 0;
@@ -137,6 +147,9 @@ struct SynthResult {
   double strength = 0;
   std::string measured_file, truth_file;
 };
+/// The hidden effect of `seed`: a candidate drawn uniformly among those with a synth_range, and a strength uniform
+/// in it (3 significant digits). Consumes the first two numbers of the generator `synthesize` seeds with `seed`.
+SynthResult draw_hidden_effect(const DiagnoseConfig& c, std::uint64_t seed);
 SynthResult synthesize(const DiagnoseConfig& c, const std::vector<double>& openings_m, std::uint64_t seed,
                        bool null_model, const std::string& out_dir, const RunOptions& run);
 

@@ -109,10 +109,13 @@ DiagnoseConfig read_diagnose_config(const std::string& path) {
     if (!found) throw InputError(path, "seeds.delta must be a subset of seeds.noise (paired runs share a seed)");
   }
   if (const toml::table* d = root["decision"].as_table()) {
-    check_keys(*d, {"min_base_error", "min_rel_gain", "min_abs_gain"}, path, "decision");
+    check_keys(*d, {"min_base_error", "min_rel_gain", "min_abs_gain", "min_abs_gain_surrogate"}, path, "decision");
     c.min_base_error = number_in(*d, "min_base_error", c.min_base_error, 0, 100, path, "decision");
     c.min_rel_gain = number_in(*d, "min_rel_gain", c.min_rel_gain, 0, 1, path, "decision");
     c.min_abs_gain = number_in(*d, "min_abs_gain", c.min_abs_gain, 0, 100, path, "decision");
+    c.min_abs_gain_surrogate = c.min_abs_gain;
+    c.min_abs_gain_surrogate =
+        number_in(*d, "min_abs_gain_surrogate", c.min_abs_gain_surrogate, 0, 100, path, "decision");
   }
   if (const toml::table* f = root["noise_floor"].as_table()) {
     check_keys(*f, {"mass_rel", "angle_deg"}, path, "noise_floor");  // mass_rel also floors the flow rate

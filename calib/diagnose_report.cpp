@@ -45,8 +45,9 @@ std::vector<double> heldout_abs(const Diagnosis& d, const std::vector<FoldResult
   for (const auto& f : folds)
     for (size_t j = 0; j < f.test.size(); ++j) {
       const size_t i = f.test[j];
-      const double p = j < f.confirmed.size() && std::isfinite(f.confirmed[j]) ? f.confirmed[j] : f.fit.predicted[i];
-      out[i] = std::abs(p - d.data[i].measured) / d.data[i].sigma;
+      const bool conf = j < f.confirmed.size() && std::isfinite(f.confirmed[j]);
+      const double p = conf ? f.confirmed[j] : f.fit.predicted[i];
+      out[i] = std::abs(p - d.data[i].measured) / (conf ? d.data[i].sigma_confirm : d.data[i].sigma);
     }
   return out;
 }
@@ -159,15 +160,23 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
      << ". The table's simulated values are the mean of the noise runs there. Refitted with the noise scales: "
      << params_text(d.base_all.params) << ".\n\n";
   for (const auto& s : d.pattern) md << "- " << s << "\n";
+  md << "\nNoise scales: sigma = sqrt(s_meas^2 / reps + s_sim^2 / n), the standard error of an n-seed mean prediction "
+        "against the measured mean. s_meas is the measured repetition scatter pooled per observable over the openings "
+        "(0 where the file gives no rep_std), s_sim the seed scatter of the noise runs; n = "
+     << d.base_seeds_per_node << " (seeds per base-sweep node: surrogate errors) or " << d.confirm_seeds_per_point
+     << " (confirmation seeds: confirmed errors); the table's error / noise uses n = the noise runs.\n";
   md << "\n| observable | measured | simulated (mean of noise runs) | relative error | within +-band | error / noise |"
-        " noise (sigma) |\n|---|---|---|---|---|---|---|\n";
+        " seed scatter s_sim | repetition scatter s_meas | sigma (surrogate) | sigma (confirmed) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n";
   for (size_t i = 0; i < d.data.size(); ++i) {
     const auto& x = d.data[i];
     const double sim = d.noise_mean[i];
     md << "| " << x.label() << " | " << fmt(x.measured, "%.4g") << " | " << fmt(sim, "%.4g") << " | "
        << fmt(100 * (sim - x.measured) / std::abs(x.measured), "%+.1f") << " % | "
        << (std::abs(sim - x.measured) <= x.half_width ? "yes" : "no") << " (+-" << fmt(x.half_width, "%.3g")
-       << ") | " << fmt((sim - x.measured) / x.sigma, "%+.2f") << " | " << fmt(x.sigma, "%.3g") << " |\n";
+       << ") | " << fmt((sim - x.measured) / x.sigma_noise_mean, "%+.2f") << " | " << fmt(d.noise_std[i], "%.3g") << " | "
+       << (x.rep_scatter_pooled ? fmt(x.rep_scatter, "%.3g") : std::string("-")) << " | " << fmt(x.sigma, "%.3g")
+       << " | " << fmt(x.sigma_confirm, "%.3g") << " |\n";
   }
   if (!d.dropped.empty()) {
     md << "\nLeft out:\n";
@@ -218,6 +227,8 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
     js << "    {\"label\": " << json_quote(x.label()) << ", \"slot_width_m\": " << json_num(x.slot_width_m)
        << ", \"observable\": " << json_quote(key_of(x.observable)) << ", \"measured\": " << json_num(x.measured)
        << ", \"half_width\": " << json_num(x.half_width) << ", \"sigma\": " << json_num(x.sigma)
+       << ", \"sigma_confirm\": " << json_num(x.sigma_confirm) << ", \"rep_scatter_pooled\": "
+       << (x.rep_scatter_pooled ? json_num(x.rep_scatter) : std::string("null"))
        << ", \"simulated\": " << json_num(d.noise_mean[i]) << ", \"sim_seed_std\": " << json_num(d.noise_std[i])
        << ", \"rel_error\": " << json_num((d.noise_mean[i] - x.measured) / std::abs(x.measured))
        << ", \"within_tolerance\": " << (std::abs(d.noise_mean[i] - x.measured) <= x.half_width ? "true" : "false")

@@ -32,6 +32,26 @@ double normal(std::mt19937_64& rng) {
 
 }  // namespace
 
+SynthResult draw_hidden_effect(const DiagnoseConfig& c, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  // Only candidates with a synth_range can be hidden: the others stay rivals in the diagnosis (e.g. one whose
+  // effect the base model absorbs at every plausible strength, docs/diagnose.md).
+  std::vector<const Candidate*> drawable;
+  for (const auto& cand : c.candidates)
+    if (cand.synth_hi > 0 || cand.synth_lo > 0) drawable.push_back(&cand);
+  if (drawable.empty()) throw InputError(c.source, "no candidate has a synth_range: nothing to hide");
+  const Candidate* hidden = drawable[static_cast<size_t>(rng() % drawable.size())];
+  const double u = uniform(rng);
+  SynthResult res;
+  res.candidate = hidden->name;
+  // Three significant digits: the strength is a readable case value.
+  const double s = hidden->synth_lo + u * (hidden->synth_hi - hidden->synth_lo);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", s);
+  res.strength = std::strtod(buf, nullptr);
+  return res;
+}
+
 SynthResult synthesize(const DiagnoseConfig& c, const std::vector<double>& openings_m, std::uint64_t seed,
                        bool null_model, const std::string& out_dir, const RunOptions& run) {
   if (c.truth.empty()) throw InputError(c.source, "[synth] truth = { ... } is needed to generate data");
@@ -40,19 +60,11 @@ SynthResult synthesize(const DiagnoseConfig& c, const std::vector<double>& openi
   SynthResult res;
   const Candidate* hidden = nullptr;
   if (!null_model) {
-    hidden = &c.candidates[static_cast<size_t>(rng() % c.candidates.size())];
-    if (!(hidden->synth_hi > 0 || hidden->synth_lo > 0))
-      throw InputError(c.source, "candidate " + hidden->name + " has no synth_range");
-    const double u = uniform(rng);
-    res.candidate = hidden->name;
-    // Three significant digits: the strength is a readable case value.
-    const double s = hidden->synth_lo + u * (hidden->synth_hi - hidden->synth_lo);
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.3g", s);
-    res.strength = std::strtod(buf, nullptr);
-  } else {
-    (void)rng();
+    res = draw_hidden_effect(c, seed);
+    for (const auto& cand : c.candidates)
+      if (cand.name == res.candidate) hidden = &cand;
   }
+  rng.discard(null_model ? 1 : 2);  // past the draw's numbers (one for null data): the noise stream follows
   std::vector<PlannedRun> runs;
   for (double slot : openings_m)
     for (int s : c.synth_seeds) {

@@ -20,7 +20,7 @@ echo "base sweep: $work/base"
 "$bin/dem-sweep" run "$work/base" -P "$procs" --quiet --solver "$solver" > /dev/null
 "$bin/dem-sweep" collect "$work/base" --band-width 0.5 > /dev/null
 table=$work/id_rate.csv
-echo "kind,seed,hidden,strength,named,gain_pct,base_error,confirmed_base,confirmed_best,best,seconds" > "$table"
+echo "kind,seed,hidden,strength,named,gain_pct,base_error,best_penalised,confirmed_base,confirmed_best,best,named_strict,seconds" > "$table"
 one() {  # kind seed
   local kind=$1 seed=$2 out=$work/$1-$2 flag="" t0=$SECONDS
   [ "$kind" = null ] && flag=--null
@@ -28,17 +28,23 @@ one() {  # kind seed
     --solver "$solver" $flag > /dev/null
   "$bin/dem-diagnose" run "$cfg" --measurements "$out/synth/measured.toml" --base-sweep "$work/base" \
     --out "$out/diag" -P "$procs" --quiet --solver "$solver" > /dev/null
-  python3 - "$out" "$kind" "$seed" $((SECONDS - t0)) >> "$table" <<'PY'
-import json, re, sys
-out, kind, seed, secs = sys.argv[1:]
+  python3 - "$out" "$kind" "$seed" $((SECONDS - t0)) "$cfg" >> "$table" <<'PY'
+import json, re, sys, tomllib
+out, kind, seed, secs, cfg = sys.argv[1:]
 r = json.load(open(out + "/diag/report.json"))
 t = open(out + "/synth/truth.toml").read()
 hidden = re.search(r'^candidate = "([^"]*)"', t, re.M).group(1)
 m = re.search(r'^strength = (\S+)', t, re.M)
 best = min(r["candidates"], key=lambda c: c["penalised_error"])
+conf = best["confirmed_error"] if best["confirmed_error"] is not None else float("nan")
+# named_strict: the decision with the absolute cut required of the surrogate too (the rule before 2026-12-13).
+dec = tomllib.load(open(cfg, "rb")).get("decision", {})
+rel, ab, mb = dec.get("min_rel_gain", 0.3), dec.get("min_abs_gain", 1.0), dec.get("min_base_error", 1.5)
+e0, e1, c0 = r["base"]["heldout_error"], best["penalised_error"], r["base"]["confirmed_error"]
+strict = best["name"] if (c0 >= mb and e1 <= (1 - rel) * e0 and e0 - e1 >= ab and conf <= (1 - rel) * c0
+                          and c0 - conf >= ab) else "none"
 print(",".join(str(x) for x in [kind, seed, hidden, m.group(1) if m else "", r["named_cause"],
-      "%.0f" % r["gain_pct"], "%.2f" % r["base"]["heldout_error"], "%.2f" % r["base"]["confirmed_error"],
-      "%.2f" % (best["confirmed_error"] if best["confirmed_error"] is not None else float("nan")), best["name"], secs]))
+      "%.0f" % r["gain_pct"], "%.2f" % e0, "%.2f" % e1, "%.2f" % c0, "%.2f" % conf, best["name"], strict, secs]))
 PY
   tail -1 "$table"
 }
@@ -56,4 +62,7 @@ for c in sorted({r["hidden"] for r in h}):
     print(f"  {c}: {sum(r['named'] == c for r in rc)}/{len(rc)}  (named instead: "
           f"{', '.join(r['named'] for r in rc if r['named'] != c) or '-'})")
 print(f"null data: no cause named {sum(r['named'] == 'none' for r in n)}/{len(n)}")
+print(f"with the strict rule (absolute cut in the surrogate too): named correctly "
+      f"{sum(r['named_strict'] == r['hidden'] for r in h)}/{len(h)}, "
+      f"null data clean {sum(r['named_strict'] == 'none' for r in n)}/{len(n)}")
 PY

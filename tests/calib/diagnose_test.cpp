@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "collect.hpp"
 #include "diagnose.hpp"
@@ -100,4 +101,27 @@ TEST_CASE("diagnosis file: bad input names the file, the key and the allowed val
   CHECK_THAT(error_of([&] { read_diagnose_config(nolevels); }), Catch::Contains("candidate[0].levels"));
   const auto none = write(d / "none.toml", "base_case = \"case.toml\"\n");
   CHECK_THAT(error_of([&] { read_diagnose_config(none); }), Catch::Contains("no [[candidate]]"));
+}
+
+TEST_CASE("synthetic data: only candidates with a synth_range are drawn, strengths stay in range", "[diagnose]") {
+  const DiagnoseConfig c = read_diagnose_config(std::string(DD_SOURCE_DIR) + "/data/diagnose/diagnose.toml");
+  std::map<std::string, int> drawn;
+  for (std::uint64_t seed = 1; seed <= 200; ++seed) {
+    const SynthResult r = draw_hidden_effect(c, seed);
+    const Candidate* cand = nullptr;
+    for (const auto& k : c.candidates)
+      if (k.name == r.candidate) cand = &k;
+    REQUIRE(cand != nullptr);
+    CHECK(cand->synth_hi > 0);
+    CHECK(r.strength >= cand->synth_lo * (1 - 1e-3));
+    CHECK(r.strength <= cand->synth_hi * (1 + 1e-3));
+    CHECK(draw_hidden_effect(c, seed).strength == r.strength);  // the seed decides
+    ++drawn[r.candidate];
+  }
+  CHECK(drawn.count("rolling_cohesion") == 0);  // shipped without a synth_range: a rival only
+  CHECK(drawn["wall_adhesion"] > 60);
+  CHECK(drawn["capillary_bridge"] > 60);
+  DiagnoseConfig none = c;
+  for (auto& k : none.candidates) k.synth_lo = k.synth_hi = 0;
+  CHECK_THAT(error_of([&] { draw_hidden_effect(none, 1); }), Catch::Contains("no candidate has a synth_range"));
 }
