@@ -13,7 +13,9 @@ def run_summary(path):
         s, m = f["summary"].attrs, f["metadata"].attrs
         return {"loss": float(s["mass_loss_kg"]), "initial": float(s["mass_initial_kg"]),
                 "state": s["flow_state"].decode() if isinstance(s["flow_state"], bytes) else str(s["flow_state"]),
-                "wall": float(m["wall_time_s"]), "steps": int(m["steps"]), "n": int(m["particle_count"])}
+                "wall": float(m["wall_time_s"]), "steps": int(m["steps"]), "n": int(m["particle_count"]),
+                # the time-stepping loop alone (run files before it was recorded: none)
+                "loop": float(m["loop_time_s"]) if "loop_time_s" in m else None}
 
 
 def mean_sd(v):
@@ -59,8 +61,10 @@ def agree(table):
 
 
 def speed(table):
-    """table lines: case solver threads rep h5|wall:seconds:n:steps"""
-    data = {}
+    """table lines: case solver threads rep h5|wall:seconds:n:steps (LIGGGHTS: the sum of its loop times).
+    Like for like: ours is rated by its loop time too (metadata loop_time_s); the rate over its whole run
+    (start-up, packing read and run file included) is the extra column."""
+    data, whole = {}, {}
     for line in open(table):
         p = line.split()
         if len(p) < 4:
@@ -71,14 +75,17 @@ def speed(table):
             rate = int(n) * int(steps) / float(wall)
         else:
             s = run_summary(src)
-            rate = s["n"] * s["steps"] / s["wall"]
+            rate = s["n"] * s["steps"] / (s["loop"] if s["loop"] else s["wall"])
+            whole.setdefault((case, threads), []).append(s["n"] * s["steps"] / s["wall"])
         data.setdefault((case, threads), {}).setdefault(solver, []).append(rate)
-    print("%-12s %-8s %-16s %-16s %-10s %s" % ("case", "threads", "ours p-steps/s", "LIGGGHTS p-st/s", "ratio", "runs"))
+    print("%-12s %-8s %-16s %-16s %-10s %-18s %s" % ("case", "threads", "ours p-steps/s", "LIGGGHTS p-st/s", "ratio",
+                                                      "ours whole-run", "runs"))
     for (case, threads), by in sorted(data.items()):
         o = statistics.median(by.get("ours", [float("nan")]))
         l = statistics.median(by.get("liggghts", [float("nan")]))
-        print("%-12s %-8d %-16.4g %-16.4g %-10.3g %d+%d (medians)" % (case, threads, o, l, o / l,
-                                                                      len(by.get("ours", [])), len(by.get("liggghts", []))))
+        w = statistics.median(whole.get((case, threads), [float("nan")]))
+        print("%-12s %-8d %-16.4g %-16.4g %-10.3g %-18.4g %d+%d (medians; p-steps/s over loop times)" %
+              (case, threads, o, l, o / l, w, len(by.get("ours", [])), len(by.get("liggghts", []))))
 
 
 def liggghts_loop_time(log):

@@ -70,6 +70,7 @@ void write_run_file(const std::string& path, const CaseConfig& c, const RunResul
       h5::write_attr(m, "rayleigh_time_s", r.rayleigh_time_s);
       h5::write_attr(m, "rayleigh_fraction", r.rayleigh_fraction);
       h5::write_attr(m, "wall_time_s", r.wall_time_s);
+      h5::write_attr(m, "loop_time_s", r.loop_time_s);
       h5::write_attr(m, "seed", static_cast<std::int64_t>(c.seed));
       h5::write_attr(m, "flap_open_time_s", r.flap_open_time_s);
       h5::write_attr(m, "end_time_s", r.end_time_s);

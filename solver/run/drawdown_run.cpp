@@ -87,6 +87,7 @@ class Runner {
       start_fresh();
     }
     last_progress_ = std::chrono::steady_clock::now();
+    const auto loop_start = last_progress_;
     progress_start_sim_t_ = sim_->time_s();
     progress_start_ = last_progress_;
     bool skip_bookkeeping = resumed;  // the checkpoint was written after this iteration's bookkeeping
@@ -109,6 +110,7 @@ class Runner {
       if (o_.halt_after_steps >= 0 && sim_->step_count() >= o_.halt_after_steps) std::_Exit(137);
       if (o_.progress) progress();
     }
+    res_.loop_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
     if (o_.progress) std::fprintf(stderr, "\n");
     finish_result(std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count());
     if (!o_.out_path.empty()) {

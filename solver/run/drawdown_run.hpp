@@ -49,7 +49,10 @@ struct RunResult {
   double dt_s = 0.0;
   double rayleigh_time_s = 0.0;
   double rayleigh_fraction = 0.0;
-  double wall_time_s = 0.0;
+  double wall_time_s = 0.0;  ///< the whole run_drawdown call: setup, loop, run file
+  /// The time-stepping loop only (every step with its in-run outputs: load cell, snapshots, checkpoints; not
+  /// the case setup, the packing read or the run file), s: comparable to LIGGGHTS' "Loop time".
+  double loop_time_s = 0.0;
   int threads = 1;
   double resumed_from_time_s = -1.0;
   double max_rotational_ke_settled_j = 0.0;  ///< largest rotational KE seen while the bed settled

@@ -37,6 +37,7 @@ struct RunData {
   std::vector<std::vector<Vec3>> x, w;
   double total_mass = 0;
   double t_open = 0;
+  double wall_time = 0, loop_time = 0;
 };
 
 RunData read_run(const std::string& path) {
@@ -47,6 +48,8 @@ RunData read_run(const std::string& path) {
   d.mass_initial = h5::read_attr_double(s, "mass_initial_kg");
   d.mass_loss = h5::read_attr_double(s, "mass_loss_kg");
   d.t_open = h5::read_attr_double(h5::open_group(f, "metadata"), "flap_open_time_s");
+  d.wall_time = h5::read_attr_double(h5::open_group(f, "metadata"), "wall_time_s");
+  d.loop_time = h5::read_attr_double(h5::open_group(f, "metadata"), "loop_time_s");
   auto lc = h5::open_group(f, "loadcell");
   d.t = h5::read_doubles(lc, "time_s");
   d.upper = h5::read_doubles(lc, "mass_upper_kg");
@@ -129,6 +132,11 @@ TEST_CASE("scaled-down draw-down through dem-run", "[drawdown][slow]") {
     }
     REQUIRE(n >= 5);
     CHECK(force / 9.81 == Approx(mass).epsilon(0.02));
+  }
+
+  SECTION("the time-stepping loop time is recorded, within the whole run's") {
+    CHECK(ra.loop_time > 0);
+    CHECK(ra.loop_time <= ra.wall_time);
   }
 
   SECTION("same seed and threads: identical") {
