@@ -40,6 +40,11 @@ struct ContactHistory {
   Vec3 rolling = Vec3::Zero(); ///< EPSD/EPSD2 spring: relative rotation, rad (default) or torque, N m (LIGGGHTS)
   /// The same contact seen from the partner: both vectors change sign.
   ContactHistory flipped() const { return {-shear, -rolling}; }
+  /// Some component compares unequal to 0 (the test that decides whether a separated pair's memory is cleared).
+  bool nonzero() const {
+    return shear.x() != 0.0 || shear.y() != 0.0 || shear.z() != 0.0 || rolling.x() != 0.0 || rolling.y() != 0.0 ||
+           rolling.z() != 0.0;
+  }
 };
 
 struct ContactResult {

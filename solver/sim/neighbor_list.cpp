@@ -66,7 +66,7 @@ unsigned char find_old_bridge(const NeighborList& old, std::int32_t a, std::int3
 }  // namespace
 
 void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m, const DomainBox& domain,
-                           double skin_m, int threads, bool bridges) {
+                           double skin_m, int threads, bool bridges, NeighborScratch* scratch) {
   const std::size_t n = p.size();
   // Cells cover only the particles' bounding box, so a large, mostly empty domain costs nothing.
   DomainBox bounds{Vec3::Constant(1e300), Vec3::Constant(-1e300)};
@@ -92,10 +92,13 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
   std::vector<std::int32_t> sorted_cell(n);
   for (std::size_t k = 0; k < n; ++k) sorted_cell[k] = cell[perm[k]];
 
+  NeighborScratch local;
+  NeighborScratch& sc = scratch ? *scratch : local;
   NeighborList old = std::move(list);
   NeighborList& nl = list;
-  nl = NeighborList{};
+  nl = std::move(sc.spare);  // only its storage: every entry is written below
   nl.offsets.assign(n + 1, 0);
+  if (!bridges) nl.bridge.clear();
 
   auto for_neighbors = [&](std::size_t i, auto&& visit) {
     const std::int32_t c = sorted_cell[i];
@@ -124,49 +127,65 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
   // which are then concatenated in row order (the same list as counting first and filling second).
   const bool has_old = old.offsets.size() == n + 1;
   const int nt = std::max(1, threads);
-  std::vector<std::vector<std::int32_t>> part_nb(static_cast<std::size_t>(nt));
-  std::vector<std::vector<contact::ContactHistory>> part_h(static_cast<std::size_t>(nt));
-  std::vector<std::vector<unsigned char>> part_b(static_cast<std::size_t>(nt));
-  std::vector<std::size_t> part_lo(static_cast<std::size_t>(nt) + 1, n);
+  auto& part_nb = sc.part_nb;
+  auto& part_h = sc.part_h;
+  auto& part_b = sc.part_b;
+  auto& part_l = sc.part_l;
+  part_nb.resize(static_cast<std::size_t>(nt));
+  part_h.resize(static_cast<std::size_t>(nt));
+  part_b.resize(static_cast<std::size_t>(nt));
+  part_l.resize(static_cast<std::size_t>(nt));
+  for (std::size_t t = 0; t < static_cast<std::size_t>(nt); ++t) {
+    part_nb[t].clear();
+    part_h[t].clear();
+    part_b[t].clear();
+    part_l[t].clear();
+  }
+  std::vector<std::int64_t> part_base(static_cast<std::size_t>(nt), 0);
 #pragma omp parallel num_threads(nt)
   {
     const auto t = static_cast<std::size_t>(omp_get_thread_num());
     const auto team = static_cast<std::size_t>(omp_get_num_threads());
     const std::size_t lo = n * t / team, hi = n * (t + 1) / team;
-    part_lo[t] = lo;
     auto& nb = part_nb[t];
     auto& hs = part_h[t];
     auto& bs = part_b[t];
+    auto& ls = part_l[t];
     // The old list's density of entries per row is a good guess (saves the regrowth copies).
     const std::size_t guess = n > 0 ? old.neighbors.size() * (hi - lo) / n * 9 / 8 + 16 : 0;
     nb.reserve(guess);
     hs.reserve(guess);
+    ls.reserve(guess);
     if (bridges) bs.reserve(guess);
     for (std::size_t i = lo; i < hi; ++i) {
       for_neighbors(i, [&](std::int32_t j) {
         nb.push_back(j);
         hs.push_back(has_old ? find_old(old, perm[i], perm[j]) : contact::ContactHistory{});
+        ls.push_back(hs.back().nonzero() ? 1 : 0);
         if (bridges) bs.push_back(has_old ? find_old_bridge(old, perm[i], perm[j]) : 0);
       });
       nl.offsets[i + 1] = static_cast<std::int64_t>(nb.size());  // within the block; made global below
     }
-  }
-  std::size_t entries = 0;
-  for (std::size_t t = 0; t < static_cast<std::size_t>(nt); ++t) entries += part_nb[t].size();
-  nl.neighbors.resize(entries);
-  nl.history.resize(entries);
-  if (bridges) nl.bridge.assign(entries, 0);
-  {
-    std::int64_t base = 0;
-    std::size_t row = 0;
-    for (std::size_t t = 0; t < static_cast<std::size_t>(nt); ++t) {
-      const std::size_t hi = t + 1 < static_cast<std::size_t>(nt) ? part_lo[t + 1] : n;
-      for (; row < hi; ++row) nl.offsets[row + 1] += base;
-      std::copy(part_nb[t].begin(), part_nb[t].end(), nl.neighbors.begin() + base);
-      std::copy(part_h[t].begin(), part_h[t].end(), nl.history.begin() + base);
-      if (bridges) std::copy(part_b[t].begin(), part_b[t].end(), nl.bridge.begin() + base);
-      base += static_cast<std::int64_t>(part_nb[t].size());
-    }
+#pragma omp barrier
+#pragma omp single
+    {
+      std::int64_t entries = 0;
+      for (std::size_t u = 0; u < static_cast<std::size_t>(nt); ++u) {
+        part_base[u] = entries;
+        entries += static_cast<std::int64_t>(part_nb[u].size());
+      }
+      const auto e = static_cast<std::size_t>(entries);
+      nl.neighbors.resize(e);
+      nl.history.resize(e);
+      nl.live.resize(e);
+      if (bridges) nl.bridge.resize(e);
+    }  // the concatenation, each thread its block
+    const std::int64_t base = part_base[t];
+    for (std::size_t i = lo; i < hi; ++i) nl.offsets[i + 1] += base;
+    std::copy(nb.begin(), nb.end(), nl.neighbors.begin() + base);
+    std::copy(hs.begin(), hs.end(), nl.history.begin() + base);
+    std::copy(ls.begin(), ls.end(), nl.live.begin() + base);
+    if (bridges) std::copy(bs.begin(), bs.end(), nl.bridge.begin() + base);
   }
 
   // Rows split so that each thread gets about the same number of pairs plus particles.
@@ -180,6 +199,12 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
     nl.thread_rows[t] = row;
   }
   nl.set_thread_extents();
+  sc.spare = std::move(old);
+}
+
+void NeighborList::set_live() {
+  live.resize(history.size());
+  for (std::size_t k = 0; k < history.size(); ++k) live[k] = history[k].nonzero() ? 1 : 0;
 }
 
 void NeighborList::set_thread_extents() {

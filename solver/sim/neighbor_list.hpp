@@ -27,11 +27,25 @@ struct NeighborList {
   /// Capillary bridge flag per entry (cohesion_capillary.hpp: 1 from the first touch until rupture); empty when
   /// the capillary model is off, so the base model's history stays as small as it was.
   std::vector<unsigned char> bridge;
+  /// Per entry: 0 means the history is all zero, so the batched pair loop skips reading it for a separated pair
+  /// (48 bytes per entry otherwise streamed every step). Kept up to date by that loop only; not saved in
+  /// checkpoints (set_live() recomputes it).
+  std::vector<unsigned char> live;
   std::vector<std::size_t> thread_rows;         ///< row ranges of equal work per thread (size threads+1)
   /// Per thread: one past the highest particle index its rows touch (row or partner); not saved in checkpoints
   /// (set_thread_extents() recomputes it).
   std::vector<std::size_t> thread_hi;
   void set_thread_extents();
+  void set_live();
+};
+
+/// Storage kept from one rebuild to the next (the list before the last one, the per-thread parts), so that a
+/// rebuild reuses memory instead of allocating, zeroing and page-faulting it afresh.
+struct NeighborScratch {
+  NeighborList spare;
+  std::vector<std::vector<std::int32_t>> part_nb;
+  std::vector<std::vector<contact::ContactHistory>> part_h;
+  std::vector<std::vector<unsigned char>> part_b, part_l;
 };
 
 /// Sorts the particles by cell, builds the list for cutoff r_i + r_j + skin_m (the Verlet skin, or the
@@ -40,6 +54,6 @@ struct NeighborList {
 /// Cells of edge >= `cell_size_m` (the largest interaction distance) are laid over the particles' bounding box.
 /// `bridges`: also keep (and carry over) the capillary bridge flags.
 void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m, const DomainBox& domain,
-                           double skin_m, int threads, bool bridges = false);
+                           double skin_m, int threads, bool bridges = false, NeighborScratch* scratch = nullptr);
 
 }  // namespace dd

@@ -31,6 +31,7 @@ Simulation Simulation::from_state(SimulationSetup setup, std::istream& in) {
   s.load_state(in);
   s.init();
   s.build_wall_candidates();  // a function of x_ref_ and the skin, exactly as at the last rebuild
+  s.set_xr();
   return s;
 }
 
@@ -73,59 +74,78 @@ void Simulation::set_wall_active(int wall, bool active) {
 }
 
 void Simulation::rebuild() {
-  rebuild_neighbor_list(p_, nlist_, cell_size_m_, setup_.domain, pair_reach_m_, setup_.threads, setup_.capillary.on);
+  rebuild_neighbor_list(p_, nlist_, cell_size_m_, setup_.domain, pair_reach_m_, setup_.threads, setup_.capillary.on,
+                        &nscratch_);
   x_ref_ = p_.x;
+  set_xr();
   build_wall_candidates();
   ++rebuilds_;
+}
+
+void Simulation::set_xr() {
+  xr_.resize(p_.size());
+  for (std::size_t i = 0; i < p_.size(); ++i) xr_[i] = {p_.x[i].x(), p_.x[i].y(), p_.x[i].z(), p_.radius[i]};
 }
 
 void Simulation::build_wall_candidates() {
   const std::size_t n = p_.size();
   const auto& walls = setup_.walls;
+  const int nt = setup_.threads;
   wall_offsets_.assign(n + 1, 0);
+  // Contiguous blocks of particles per thread, concatenated in order: the same CSR as a serial pass.
+  std::vector<std::vector<std::int32_t>> part(static_cast<std::size_t>(nt));
+  std::vector<std::size_t> block_end(static_cast<std::size_t>(nt), n);
+#pragma omp parallel num_threads(nt)
+  {
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    const auto team = static_cast<std::size_t>(omp_get_num_threads());
+    const std::size_t lo = n * t / team, hi = n * (t + 1) / team;
+    block_end[t] = hi;
+    std::vector<std::int32_t>& cand = part[t];
+    for (std::size_t i = lo; i < hi; ++i) {
+      const std::size_t first = cand.size();
+      // A wall farther than r + skin/2 now cannot be touched before the next rebuild; r + skin leaves margin.
+      const double reach = p_.radius[i] + setup_.skin_m;
+      for (std::size_t w = 0; w < walls.size(); ++w) {
+        if ((x_ref_[i] - walls[w].closest_point(x_ref_[i])).squaredNorm() < reach * reach)
+          cand.push_back(static_cast<std::int32_t>(w));
+      }
+      wall_offsets_[i + 1] = static_cast<std::int32_t>(cand.size());  // within the block; made global below
+      // Memory of a wall out of reach cannot belong to a live contact.
+      for (auto& slot : p_.wall_contacts[i]) {
+        if (slot.wall < 0) continue;
+        bool candidate = false;
+        for (std::size_t k = first; k < cand.size(); ++k) candidate |= cand[k] == slot.wall;
+        if (!candidate) slot = WallContactSlot{};
+      }
+    }
+  }
   wall_candidates_.clear();
-  for (std::size_t i = 0; i < n; ++i) {
-    // A wall farther than r + skin/2 now cannot be touched before the next rebuild; r + skin leaves margin.
-    const double reach = p_.radius[i] + setup_.skin_m;
-    for (std::size_t w = 0; w < walls.size(); ++w) {
-      if ((x_ref_[i] - walls[w].closest_point(x_ref_[i])).squaredNorm() < reach * reach)
-        wall_candidates_.push_back(static_cast<std::int32_t>(w));
-    }
-    wall_offsets_[i + 1] = static_cast<std::int32_t>(wall_candidates_.size());
-    // Memory of a wall out of reach cannot belong to a live contact.
-    for (auto& slot : p_.wall_contacts[i]) {
-      if (slot.wall < 0) continue;
-      bool candidate = false;
-      for (auto k = wall_offsets_[i]; k < wall_offsets_[i + 1]; ++k) candidate |= wall_candidates_[k] == slot.wall;
-      if (!candidate) slot = WallContactSlot{};
-    }
+  std::size_t row = 0;
+  for (std::size_t t = 0; t < part.size(); ++t) {
+    const auto base = static_cast<std::int32_t>(wall_candidates_.size());
+    for (; row < block_end[t]; ++row) wall_offsets_[row + 1] += base;
+    wall_candidates_.insert(wall_candidates_.end(), part[t].begin(), part[t].end());
   }
 }
 
 void Simulation::step() {
-  const double dt = setup_.dt_s, half = 0.5 * dt;
-  const Vec3 g = setup_.gravity;
-  const std::size_t n = p_.size();
-  const double trigger = 0.25 * setup_.skin_m * setup_.skin_m;  // (skin/2)^2
-  int need_rebuild = 0;
-#pragma omp parallel for schedule(static) num_threads(setup_.threads) reduction(max : need_rebuild)
-  for (std::size_t i = 0; i < n; ++i) {
-    p_.v[i] += (p_.f[i] * p_.inv_mass[i] + g) * half;
-    p_.w[i] += p_.t[i] * (p_.inv_inertia[i] * half);
-    p_.x[i] += p_.v[i] * dt;
-    if (!((p_.x[i] - x_ref_[i]).squaredNorm() <= trigger)) need_rebuild = 1;  // NaN also rebuilds
+  // Half kick and drift, then the forces with the second half kick; a rebuild, when due, goes in between.
+  if (!compute_forces(true, true)) {
+    rebuild();
+    compute_forces(true);
   }
-  if (need_rebuild) rebuild();
-  compute_forces(true);  // with the second half kick, particle by particle as its force is complete
-  time_s_ += dt;
+  time_s_ += setup_.dt_s;
   ++steps_;
 }
 
-void Simulation::compute_forces(bool kick) {
+bool Simulation::compute_forces(bool kick, bool drift) {
+  bool done = true;
   contact::dispatch_models(setup_.rolling, setup_.cohesion, [&](auto r, auto c) {
-    if (setup_.capillary.on) compute_forces_impl<decltype(r)::value, decltype(c)::value, true>(kick);
-    else compute_forces_impl<decltype(r)::value, decltype(c)::value, false>(kick);
+    if (setup_.capillary.on) done = compute_forces_impl<decltype(r)::value, decltype(c)::value, true>(kick, drift);
+    else done = compute_forces_impl<decltype(r)::value, decltype(c)::value, false>(kick, drift);
   });
+  return done;
 }
 
 /// Contact test of particle i with wall wi (closest point, seams of a wall group) and its history slot: returns
@@ -207,7 +227,7 @@ void Simulation::wall_forces_impl(std::size_t i, int thread, Vec3& f, Vec3& t, d
 }
 
 template <RollingModel R, CohesionModel C, bool Capillary>
-void Simulation::compute_forces_impl(bool kick) {
+bool Simulation::compute_forces_impl(bool kick, bool drift) {
   const std::size_t n = p_.size();
   const double half = 0.5 * setup_.dt_s;
   const Vec3 g = setup_.gravity;
@@ -220,10 +240,48 @@ void Simulation::compute_forces_impl(bool kick) {
   bool use_wall_batch = use_batch;
   for (const auto& wm : setup_.wall_materials) use_wall_batch = use_wall_batch && contact::batch_supported(R, wm, false);
   if (use_batch && thread_batch_.size() != static_cast<std::size_t>(nt)) thread_batch_.resize(static_cast<std::size_t>(nt));
+  // v += (F/m + g) dt/2, w += T (dt/2 / I), component by component as Eigen forms them (written out: Eigen's
+  // 3-vector expressions were not inlined here).
+  auto kick_half = [&](std::size_t i) {
+    double* v = p_.v[i].data();
+    double* w = p_.w[i].data();
+    const double* f = p_.f[i].data();
+    const double* t = p_.t[i].data();
+    const double im = p_.inv_mass[i], c = p_.inv_inertia[i] * half;
+    v[0] += (f[0] * im + g.x()) * half;
+    v[1] += (f[1] * im + g.y()) * half;
+    v[2] += (f[2] * im + g.z()) * half;
+    w[0] += t[0] * c;
+    w[1] += t[1] * c;
+    w[2] += t[2] * c;
+  };
   double max_ov = 0.0;
+  const double trigger = 0.25 * setup_.skin_m * setup_.skin_m;  // (skin/2)^2
+  int need_rebuild = 0;
 #pragma omp parallel num_threads(nt) reduction(max : max_ov)
   {
     const int tid = omp_get_thread_num();
+    if (drift) {
+      // The particles' forces are read here for the last time, so each is cleared for the pair loop too.
+#pragma omp for schedule(static) reduction(max : need_rebuild)
+      for (std::size_t i = 0; i < n; ++i) {
+        kick_half(i);
+        double* x = p_.x[i].data();
+        const double* v = p_.v[i].data();
+        const double* xr = x_ref_[i].data();
+        x[0] += v[0] * dt;
+        x[1] += v[1] * dt;
+        x[2] += v[2] * dt;
+        xr_[i].x = x[0];
+        xr_[i].y = x[1];
+        xr_[i].z = x[2];
+        p_.f[i] = Vec3::Zero();
+        p_.t[i] = Vec3::Zero();
+        const double ex = x[0] - xr[0], ey = x[1] - xr[1], ez = x[2] - xr[2];
+        if (!((ex * ex + ey * ey) + ez * ez <= trigger)) need_rebuild = 1;  // NaN also rebuilds
+      }
+    }  // the loop's barrier: all positions new, need_rebuild the same in every thread
+    if (!need_rebuild) {
     // Thread 0 writes straight into the particle arrays; the others into private buffers summed below in a
     // fixed order, so the result does not depend on scheduling.
     Vec3* F = p_.f.data();
@@ -240,12 +298,13 @@ void Simulation::compute_forces_impl(bool kick) {
       std::fill(thread_t_[tid].begin() + lo, thread_t_[tid].begin() + hi, Vec3::Zero());
       F = thread_f_[tid].data();
       T = thread_t_[tid].data();
-    } else {
+    } else if (!drift) {
       std::fill(p_.f.begin(), p_.f.end(), Vec3::Zero());
       std::fill(p_.t.begin(), p_.t.end(), Vec3::Zero());
     }
     std::fill(thread_wall_f_[tid].begin(), thread_wall_f_[tid].end(), Vec3::Zero());
-#pragma omp barrier
+    // No barrier here: until the one after the pair loop each thread writes only its own buffers (thread 0 the
+    // particle arrays) and history entries, and reads what no thread writes.
     const std::size_t row_begin = nlist_.thread_rows[static_cast<std::size_t>(tid)];
     const std::size_t row_end = nlist_.thread_rows[static_cast<std::size_t>(tid) + 1];
     if (use_batch) {
@@ -271,30 +330,37 @@ void Simulation::compute_forces_impl(bool kick) {
         }
         count = 0;
       };
+      const PosRadius* xr = xr_.data();
       for (std::size_t i = row_begin; i < row_end; ++i) {
-        const Vec3 xi = p_.x[i];
-        const double ri = p_.radius[i];
+        const PosRadius a = xr[i];
+        const double ri = a.r;
         for (auto k = nlist_.offsets[i]; k < nlist_.offsets[i + 1]; ++k) {
           const auto j = static_cast<std::size_t>(nlist_.neighbors[static_cast<std::size_t>(k)]);
-          const Vec3 dx = xi - p_.x[j];
-          const double rj = p_.radius[j];
+          const PosRadius b = xr[j];
+          // x_i - x_j and its squared norm exactly as Eigen forms them: (dx dx + dy dy) + dz dz.
+          const double dxx = a.x - b.x, dxy = a.y - b.y, dxz = a.z - b.z;
+          const double rj = b.r;
           const double rsum = ri + rj;
-          const double dist2 = dx.squaredNorm();
-          ContactHistory& h = nlist_.history[static_cast<std::size_t>(k)];
+          const double dist2 = (dxx * dxx + dxy * dxy) + dxz * dxz;
+          unsigned char& live = nlist_.live[static_cast<std::size_t>(k)];
           if (dist2 >= rsum * rsum) {
-            // Memory cleared at separation; test first, so entries that stay apart cost no store.
-            if (h.shear.x() != 0.0 || h.shear.y() != 0.0 || h.shear.z() != 0.0 || h.rolling.x() != 0.0 ||
-                h.rolling.y() != 0.0 || h.rolling.z() != 0.0)
-              h = ContactHistory{};
+            // Memory cleared at separation, as in the scalar loop; entries known to be zero are not read.
+            if (live) {
+              ContactHistory& h = nlist_.history[static_cast<std::size_t>(k)];
+              if (h.nonzero()) h = ContactHistory{};
+              live = 0;
+            }
             continue;
           }
+          live = 1;
+          const ContactHistory& h = nlist_.history[static_cast<std::size_t>(k)];
           const std::size_t c = count;
           bi[c] = static_cast<std::int32_t>(i);
           bj[c] = static_cast<std::int32_t>(j);
           bk[c] = k;
-          B.dx[c] = dx.x();
-          B.dy[c] = dx.y();
-          B.dz[c] = dx.z();
+          B.dx[c] = dxx;
+          B.dy[c] = dxy;
+          B.dz[c] = dxz;
           B.dist2[c] = dist2;
           B.ri[c] = ri;
           B.rj[c] = rj;
@@ -392,10 +458,7 @@ void Simulation::compute_forces_impl(bool kick) {
         p_.t[i] += thread_t_[t][i];
       }
     };
-    auto kick_particle = [&](std::size_t i) {
-      p_.v[i] += (p_.f[i] * p_.inv_mass[i] + g) * half;
-      p_.w[i] += p_.t[i] * (p_.inv_inertia[i] * half);
-    };
+    auto kick_particle = kick_half;
     if (use_wall_batch) {
       // The rows of this thread as `omp for schedule(static)` assigns them (so the per-thread wall sums are the
       // same); the wall contacts go through the batch kernel, gathered and added in particle and candidate order.
@@ -485,13 +548,16 @@ void Simulation::compute_forces_impl(bool kick) {
         if (kick) kick_particle(i);
       }
     }
+    }  // !need_rebuild
   }
+  if (need_rebuild) return false;
   for (std::size_t w = 0; w < wall_force_.size(); ++w) {
     Vec3 s = Vec3::Zero();
     for (int t = 0; t < nt; ++t) s += thread_wall_f_[t][w];
     wall_force_[w] = s;
   }
   max_overlap_fraction_ = max_ov;
+  return true;
 }
 
 double Simulation::kinetic_energy_translational() const {
@@ -614,6 +680,7 @@ void Simulation::load_state(std::istream& in) {
     throw IoError("checkpoint does not match this case (capillary bridges on in one, off in the other)");
   for (std::size_t k = 0; k < active.size(); ++k) setup_.walls[k].active = active[k] != 0;
   nlist_.set_thread_extents();
+  nlist_.set_live();
 }
 
 }  // namespace dd

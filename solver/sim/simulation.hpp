@@ -84,9 +84,11 @@ class Simulation {
   void rebuild();
   void build_wall_candidates();
   /// `kick`: also the second half kick of step() (v += (F/m + g) dt/2, w += T/I dt/2), done per particle.
-  void compute_forces(bool kick = false);
+  /// `drift`: first step()'s first half kick and drift in the same parallel region (one fork and join per step);
+  /// returns false, with no forces computed, when a particle moved far enough to need a list rebuild first.
+  bool compute_forces(bool kick = false, bool drift = false);
   template <RollingModel R, CohesionModel C, bool Capillary>
-  void compute_forces_impl(bool kick);
+  bool compute_forces_impl(bool kick, bool drift);
   template <RollingModel R, CohesionModel C>
   void wall_forces_impl(std::size_t i, int thread, Vec3& f, Vec3& t, double& max_ov);
   int wall_contact_slot(std::size_t i, std::size_t wi, Vec3& d, double& dist2);
@@ -94,10 +96,18 @@ class Simulation {
   SimulationSetup setup_;
   Particles p_;
   NeighborList nlist_;
+  NeighborScratch nscratch_;
   double cell_size_m_ = 1.0;
   /// Pair list cutoff beyond R_i + R_j: the skin, or the largest capillary rupture distance if that is larger.
   double pair_reach_m_ = 0.0;
   std::vector<Vec3> x_ref_;  ///< positions at the last rebuild
+  /// Position and radius packed per particle (one 32-byte load per partner in the pair walk instead of two
+  /// arrays); written by step()'s drift and by rebuild().
+  struct alignas(32) PosRadius {
+    double x, y, z, r;
+  };
+  std::vector<PosRadius> xr_;
+  void set_xr();
   /// Walls within radius + skin of each particle at the last rebuild (CSR); only these are checked each step.
   std::vector<std::int32_t> wall_offsets_, wall_candidates_;
   std::vector<std::vector<Vec3>> thread_f_, thread_t_;
