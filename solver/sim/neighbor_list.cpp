@@ -88,12 +88,12 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
   for (std::size_t c = 0; c < ncell; ++c) start[c + 1] += start[c];
   std::vector<std::int32_t> perm(n), fill(start.begin(), start.end() - 1);
   for (std::size_t i = 0; i < n; ++i) perm[fill[cell[i]]++] = static_cast<std::int32_t>(i);
-  p.permute(perm);
+  NeighborScratch local;
+  NeighborScratch& sc = scratch ? *scratch : local;
+  p.permute(perm, sc.particles, std::max(1, threads));
   std::vector<std::int32_t> sorted_cell(n);
   for (std::size_t k = 0; k < n; ++k) sorted_cell[k] = cell[perm[k]];
 
-  NeighborScratch local;
-  NeighborScratch& sc = scratch ? *scratch : local;
   NeighborList old = std::move(list);
   NeighborList& nl = list;
   nl = std::move(sc.spare);  // only its storage: every entry is written below

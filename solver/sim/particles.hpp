@@ -49,6 +49,8 @@ struct Particles {
 
   /// Reorders so that new[k] = old[perm[k]].
   void permute(const std::vector<std::int32_t>& perm);
+  /// The same with `threads` threads, via `scratch` (left holding the old order, its storage reused next time).
+  void permute(const std::vector<std::int32_t>& perm, Particles& scratch, int threads);
 };
 
 }  // namespace dd
