@@ -188,15 +188,25 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
     if (bridges) std::copy(bs.begin(), bs.end(), nl.bridge.begin() + base);
   }
 
-  // Rows split so that each thread gets about the same number of pairs plus particles.
+  // Rows split so that each thread gets about the same work: particles, entries, and the entries with history
+  // (pairs in contact, which the kernel evaluates) weighted kContact more.
+  constexpr std::int64_t kContact = 3;
   nl.thread_rows.assign(threads + 1, n);
   nl.thread_rows[0] = 0;
-  const double total = static_cast<double>(nl.offsets[n] + static_cast<std::int64_t>(n));
-  std::size_t row = 0;
-  for (int t = 1; t < threads; ++t) {
-    const double target = total * t / threads;
-    while (row < n && static_cast<double>(nl.offsets[row] + static_cast<std::int64_t>(row)) < target) ++row;
-    nl.thread_rows[t] = row;
+  if (threads > 1) {
+    std::vector<std::int64_t> cost(n + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      std::int64_t c = 1 + (nl.offsets[i + 1] - nl.offsets[i]);
+      for (auto k = nl.offsets[i]; k < nl.offsets[i + 1]; ++k) c += kContact * nl.live[static_cast<std::size_t>(k)];
+      cost[i + 1] = cost[i] + c;
+    }
+    const double total = static_cast<double>(cost[n]);
+    std::size_t row = 0;
+    for (int t = 1; t < threads; ++t) {
+      const double target = total * t / threads;
+      while (row < n && static_cast<double>(cost[row]) < target) ++row;
+      nl.thread_rows[t] = row;
+    }
   }
   nl.set_thread_extents();
   sc.spare = std::move(old);
