@@ -252,9 +252,11 @@ GridSurface grid_for(const BaseSweep& b, double slot, Observable o, std::string&
   return g;
 }
 
+/// Mass loss and flow rate scatter in proportion to their value; angles by degrees.
+bool relative_scale(Observable o) { return o == Observable::mass_loss || o == Observable::flow_rate; }
+
 double floor_sigma(const DiagnoseConfig& c, Observable o, double measured) {
-  const bool relative = o == Observable::mass_loss || o == Observable::flow_rate;
-  return relative ? c.rel_noise_floor * std::abs(measured) : c.abs_noise_floor_deg;
+  return relative_scale(o) ? c.rel_noise_floor * std::abs(measured) : c.abs_noise_floor_deg;
 }
 
 std::string pct(double x) {
@@ -383,7 +385,6 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
     // and flow rate, in degrees for angles): 3 repetitions alone give 2 degrees of freedom. s_sim is the seed
     // scatter of the noise runs at the base optimum, n the seeds a prediction averages. Dividing by n matters: a
     // fit pushed into the bistable (arching-or-flowing) regime scatters widely, and one-seed units hid its misfit.
-    auto relative = [](Observable o) { return o == Observable::mass_loss || o == Observable::flow_rate; };
     auto target_of = [&](const Datum& x) -> const Target* {
       for (const auto& tg : meas.openings[x.opening].targets)
         if (tg.observable == x.observable) return &tg;
@@ -393,7 +394,7 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
     for (const auto& x : d.data) {
       const Target* tg = target_of(x);
       if (!tg || !std::isfinite(tg->rep_std) || tg->reps < 2) continue;
-      const double v = relative(x.observable) ? tg->rep_std / std::abs(x.measured) : tg->rep_std;
+      const double v = relative_scale(x.observable) ? tg->rep_std / std::abs(x.measured) : tg->rep_std;
       if (!std::isfinite(v)) continue;
       pooled[x.observable].first += v * v;
       pooled[x.observable].second += 1;
@@ -413,7 +414,7 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
       double s_meas = 0, reps = 0;
       if (pit != pooled.end() && tg && tg->reps >= 2) {
         const double p = std::sqrt(pit->second.first / pit->second.second);
-        s_meas = relative(x.observable) ? p * std::abs(x.measured) : p;
+        s_meas = relative_scale(x.observable) ? p * std::abs(x.measured) : p;
         reps = tg->reps;
       }
       auto sigma_for = [&](double n_pred) {

@@ -47,9 +47,8 @@ struct Particles {
     wall_contacts.push_back(WallSlots{});
   }
 
-  /// Reorders so that new[k] = old[perm[k]].
-  void permute(const std::vector<std::int32_t>& perm);
-  /// The same with `threads` threads, via `scratch` (left holding the old order, its storage reused next time).
+  /// Reorders so that new[k] = old[perm[k]], with `threads` threads, via `scratch` (left holding the old order,
+  /// its storage reused next time).
   void permute(const std::vector<std::int32_t>& perm, Particles& scratch, int threads);
 };
 

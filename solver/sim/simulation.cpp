@@ -458,7 +458,6 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
         p_.t[i] += thread_t_[t][i];
       }
     };
-    auto kick_particle = kick_half;
     if (use_wall_batch) {
       // The rows of this thread as `omp for schedule(static)` assigns them (so the per-thread wall sums are the
       // same); the wall contacts go through the batch kernel, gathered and added in particle and candidate order.
@@ -534,18 +533,18 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
           if (++count == contact::kBatch) flush();
         }
         if (kick && count == 0) {  // every force up to particle i is complete
-          for (; kicked <= i; ++kicked) kick_particle(kicked);
+          for (; kicked <= i; ++kicked) kick_half(kicked);
         }
       }
       if (count > 0) flush();
       if (kick)
-        for (; kicked < hi; ++kicked) kick_particle(kicked);
+        for (; kicked < hi; ++kicked) kick_half(kicked);
     } else {
 #pragma omp for schedule(static)
       for (std::size_t i = 0; i < n; ++i) {
         reduce_threads(i);
         if (wall_offsets_[i + 1] > wall_offsets_[i]) wall_forces_impl<R, C>(i, tid, p_.f[i], p_.t[i], max_ov);
-        if (kick) kick_particle(i);
+        if (kick) kick_half(i);
       }
     }
     }  // !need_rebuild

@@ -95,6 +95,9 @@ TEST_CASE("diagnosis file: bad input names the file, the key and the allowed val
   const auto range = write(d / "range.toml", "base_case = \"case.toml\"\n[decision]\nmin_rel_gain = 2\n" + cand);
   CHECK_THAT(error_of([&] { read_diagnose_config(range); }), Catch::Contains("decision.min_rel_gain") &&
                                                                  Catch::Contains("outside [0, 1]"));
+  const auto sur = write(d / "sur.toml", "base_case = \"case.toml\"\n[decision]\nmin_abs_gain_surrogate = -1\n" + cand);
+  CHECK_THAT(error_of([&] { read_diagnose_config(sur); }), Catch::Contains("decision.min_abs_gain_surrogate") &&
+                                                               Catch::Contains("outside [0,"));
   const auto seeds = write(d / "seeds.toml", "base_case = \"case.toml\"\n[seeds]\nnoise = [1, 2]\ndelta = [3]\n" + cand);
   CHECK_THAT(error_of([&] { read_diagnose_config(seeds); }), Catch::Contains("subset"));
   const auto nolevels = write(d / "nolevels.toml", "base_case = \"case.toml\"\n[[candidate]]\nname = \"x\"\nkey = \"k\"\n");
