@@ -267,12 +267,38 @@ std::string pct(double x) {
 
 }  // namespace
 
+const char* to_string(AngleDelta a) {
+  return a == AngleDelta::mean ? "mean" : a == AngleDelta::linear ? "linear" : "per_opening";
+}
+
+void pool_angle_delta(const std::vector<Datum>& data, AngleDelta mode, const std::vector<bool>& has_value,
+                      std::vector<double>& delta) {
+  if (mode == AngleDelta::per_opening) return;
+  for (Observable o : {Observable::shear_angle, Observable::aor}) {
+    std::vector<size_t> idx;
+    for (size_t i = 0; i < data.size(); ++i)
+      if (data[i].observable == o && has_value[i]) idx.push_back(i);
+    if (idx.size() < 2) continue;
+    double sx = 0, sy = 0;
+    for (size_t i : idx) { sx += data[i].slot_width_m; sy += delta[i]; }
+    const double n = static_cast<double>(idx.size()), mx = sx / n, my = sy / n;
+    double sxx = 0, sxy = 0;
+    for (size_t i : idx) {
+      sxx += (data[i].slot_width_m - mx) * (data[i].slot_width_m - mx);
+      sxy += (data[i].slot_width_m - mx) * (delta[i] - my);
+    }
+    const double slope = mode == AngleDelta::linear && sxx > 0 ? sxy / sxx : 0.0;
+    for (size_t i : idx) delta[i] = my + slope * (data[i].slot_width_m - mx);
+  }
+}
+
 Diagnosis diagnose(const DiagnoseInputs& in) {
   const DiagnoseConfig cfg = read_diagnose_config(in.config_file);
   const Measurements meas = read_measurements(in.measurements_file);
   const BaseSweep base = read_base_sweep(in.base_sweep_dir);
   Diagnosis d;
   d.config_file = in.config_file;
+  d.angle_delta = cfg.angle_delta;
   d.measurements_file = in.measurements_file;
   d.base_sweep_dir = in.base_sweep_dir;
   d.base_keys = base.keys;
@@ -570,6 +596,7 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
       cr.delta.clear();
       for (double level : cand.levels) {
         std::vector<double> dl(d.data.size());
+        std::vector<bool> has_value(d.data.size(), false);
         for (size_t i = 0; i < d.data.size(); ++i) {
           std::vector<double> diffs;
           for (int s : cfg.delta_seeds) {
@@ -580,8 +607,12 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
           }
           size_t n = 0;
           dl[i] = mean_finite(diffs, &n);
+          has_value[i] = n > 0;
           if (n == 0) dl[i] = 0;  // no value with the candidate on (e.g. no heap): no information, no change
         }
+        // An angle's change scatters by several degrees from seed to seed on a small heap; pooled over the openings
+        // it is estimated from all the paired runs of the level at once.
+        pool_angle_delta(d.data, cfg.angle_delta, has_value, dl);
         cr.delta.push_back(dl);
         nodes.push_back(level);
         node_delta.push_back(dl);

@@ -32,6 +32,13 @@ struct Candidate {
   double synth_lo = 0, synth_hi = 0;     ///< strength range drawn by the synthetic-data generator
 };
 
+/// How a candidate's change of an angle (shear, AOR) is estimated over the openings ([delta] angles).
+enum class AngleDelta {
+  per_opening,  ///< from the paired runs at each opening alone
+  mean,         ///< the mean over the openings, at every opening
+  linear,       ///< a least-squares line in the slot width through the per-opening values
+};
+
 struct DiagnoseConfig {
   std::string source;
   std::string base_case;                 ///< absolute path
@@ -44,6 +51,7 @@ struct DiagnoseConfig {
   double min_abs_gain_surrogate = 1.0;  ///< ... and this many in the surrogate (default: min_abs_gain)
   double rel_noise_floor = 0.02;  ///< error scale at least this fraction of |measured| (mass) ...
   double abs_noise_floor_deg = 0.5;  ///< ... or this many degrees (angles)
+  AngleDelta angle_delta = AngleDelta::per_opening;
   AngleOptions angles;
   std::vector<Candidate> candidates;
   // Synthetic data ([synth]): the hidden truth's base parameters, repetitions and measurement noise.
@@ -113,6 +121,7 @@ struct Diagnosis {
   std::vector<Datum> data;
   std::vector<std::string> dropped;      ///< targets left out, with the reason
   std::map<std::string, double> optimum;  ///< base optimum (bands as scales): the noise runs and deltas are here
+  AngleDelta angle_delta = AngleDelta::per_opening;  ///< how the candidates' angle changes were estimated
   ModelFit base_all;                     ///< base model refitted to every opening with the noise scales
   std::vector<double> noise_mean, noise_std;  ///< per datum, from the noise runs at the base optimum
   int base_seeds_per_node = 1;                ///< seeds averaged at each base-sweep node (the surrogate's n)
@@ -134,6 +143,13 @@ struct DiagnoseInputs {
   std::string config_file, measurements_file, base_sweep_dir, out_dir;
   RunOptions run;
 };
+
+/// Replaces a candidate's per-datum change of each angle observable (shear, AOR) by its mean over the openings or
+/// a least-squares line in the slot width (`mode`), using only data with `has_value`; other data and observables
+/// are left alone, and so is an angle with fewer than two openings with a value (docs/diagnose.md "Method").
+const char* to_string(AngleDelta a);  ///< "per_opening", "mean" or "linear" (the diagnosis file's words)
+void pool_angle_delta(const std::vector<Datum>& data, AngleDelta mode, const std::vector<bool>& has_value,
+                      std::vector<double>& delta);
 
 /// Runs the loop; resumable (finished runs in OUT/<stage>/runs are reused). Writes OUT/report.md,
 /// OUT/report.json and OUT/heldout_errors.{png,svg}. Throws InputError / RunError.

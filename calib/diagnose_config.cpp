@@ -85,7 +85,8 @@ DiagnoseConfig read_diagnose_config(const std::string& path) {
   } catch (const toml::parse_error& e) {
     throw InputError(path, "line " + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
   }
-  check_keys(root, {"base_case", "seeds", "decision", "noise_floor", "angles", "candidate", "synth"}, path, "");
+  check_keys(root, {"base_case", "seeds", "decision", "noise_floor", "angles", "delta", "candidate", "synth"}, path,
+             "");
   DiagnoseConfig c;
   c.source = path;
   const auto base = root["base_case"].value<std::string>();
@@ -128,6 +129,18 @@ DiagnoseConfig read_diagnose_config(const std::string& path) {
     c.angles.band_width_diameters = number_in(*a, "band_width_diameters", 0.5, 0.05, 10, path, "angles");
     c.angles.slice_thickness_diameters = number_in(*a, "slice_thickness_diameters", 4.0, 0.5, 100, path, "angles");
     c.angles.max_speed_m_s = number_in(*a, "max_speed_m_s", 0.2, 0, 1e9, path, "angles");
+  }
+  if (const toml::table* t = root["delta"].as_table()) {
+    check_keys(*t, {"angles"}, path, "delta");
+    if (const toml::node* n = t->get("angles")) {
+      const auto v = n->value<std::string>();
+      const std::string line = "line " + std::to_string(n->source().begin.line) + ": ";
+      if (!v) throw InputError(path, line + "delta.angles must be a string");
+      if (*v == "per_opening") c.angle_delta = AngleDelta::per_opening;
+      else if (*v == "mean") c.angle_delta = AngleDelta::mean;
+      else if (*v == "linear") c.angle_delta = AngleDelta::linear;
+      else throw InputError(path, line + "delta.angles = \"" + *v + "\" (allowed: per_opening, mean, linear)");
+    }
   }
   const toml::array* cands = root["candidate"].as_array();
   if (!cands || cands->empty()) throw InputError(path, "no [[candidate]] tables");

@@ -183,7 +183,12 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
     for (const auto& s : d.dropped) md << "- " << s << "\n";
   }
   md << "\n## Candidates\n\nHeld-out error: RMS over the held-out openings (fit on the others) of (simulated - "
-        "measured) / sigma. Penalty for the extra parameter: x sqrt(n_train / (n_train - 1)).\n\n";
+        "measured) / sigma. Penalty for the extra parameter: x sqrt(n_train / (n_train - 1)). Angle changes (shear, "
+        "AOR) of each level: "
+     << (d.angle_delta == AngleDelta::mean     ? "the mean over the openings (`delta.angles = \"mean\"`)"
+         : d.angle_delta == AngleDelta::linear ? "a line in the slot width over the openings (`delta.angles = \"linear\"`)"
+                                               : "per opening")
+     << ".\n\n";
   md << "| model | extra parameter (all openings) | held-out (surrogate) | penalised | confirmed | gain vs base |\n"
         "|---|---|---|---|---|---|\n";
   md << "| base | - | " << fmt(d.base_heldout_error, "%.2f") << " | - | " << fmt(d.base_confirmed_error, "%.2f")
@@ -217,6 +222,7 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
   std::ostringstream js;
   js << "{\n  \"named_cause\": " << json_quote(d.named_cause) << ",\n  \"verdict\": " << json_quote(d.verdict)
      << ",\n  \"gain_pct\": " << json_num(d.gain_pct) << ",\n  \"solver_runs\": " << d.solver_runs
+     << ",\n  \"angle_delta\": " << json_quote(to_string(d.angle_delta))
      << ",\n  \"base\": {\"optimum\": " << params_json(d.optimum) << ", \"params\": " << params_json(d.base_all.params)
      << ", \"heldout_error\": "
      << json_num(d.base_heldout_error) << ", \"confirmed_error\": " << json_num(d.base_confirmed_error) << "},\n  \"pattern\": [";

@@ -80,6 +80,8 @@ TEST_CASE("diagnosis file: the shipped one parses with its three candidates", "[
   CHECK(c.noise_seeds.size() >= 2);
   for (const auto& k : c.candidates) CHECK(k.synth_hi >= k.synth_lo);
   CHECK(c.truth.count("contact.ced_j_m3") == 1);
+  CHECK(c.angle_delta == AngleDelta::mean);
+  CHECK(std::string(to_string(c.angle_delta)) == "mean");
 }
 
 TEST_CASE("diagnosis file: bad input names the file, the key and the allowed values", "[diagnose]") {
@@ -102,6 +104,9 @@ TEST_CASE("diagnosis file: bad input names the file, the key and the allowed val
   CHECK_THAT(error_of([&] { read_diagnose_config(seeds); }), Catch::Contains("subset"));
   const auto nolevels = write(d / "nolevels.toml", "base_case = \"case.toml\"\n[[candidate]]\nname = \"x\"\nkey = \"k\"\n");
   CHECK_THAT(error_of([&] { read_diagnose_config(nolevels); }), Catch::Contains("candidate[0].levels"));
+  const auto pool = write(d / "pool.toml", "base_case = \"case.toml\"\n[delta]\nangles = \"median\"\n" + cand);
+  CHECK_THAT(error_of([&] { read_diagnose_config(pool); }), Catch::Contains("pool.toml") && Catch::Contains("line 3") &&
+                                                                Catch::Contains("per_opening, mean, linear"));
   const auto none = write(d / "none.toml", "base_case = \"case.toml\"\n");
   CHECK_THAT(error_of([&] { read_diagnose_config(none); }), Catch::Contains("no [[candidate]]"));
 }
@@ -127,4 +132,47 @@ TEST_CASE("synthetic data: only candidates with a synth_range are drawn, strengt
   DiagnoseConfig none = c;
   for (auto& k : none.candidates) k.synth_lo = k.synth_hi = 0;
   CHECK_THAT(error_of([&] { draw_hidden_effect(none, 1); }), Catch::Contains("no candidate has a synth_range"));
+}
+
+TEST_CASE("angle deltas pooled over the openings: mean and line in the slot width, other observables untouched",
+          "[diagnose]") {
+  // AOR at three openings (one without a value), mass loss at two, shear at one.
+  std::vector<Datum> data;
+  auto add = [&](double slot, Observable o) {
+    Datum x;
+    x.slot_width_m = slot;
+    x.observable = o;
+    data.push_back(x);
+  };
+  add(0.05, Observable::aor);
+  add(0.06, Observable::aor);
+  add(0.07, Observable::aor);
+  add(0.08, Observable::aor);
+  add(0.05, Observable::mass_loss);
+  add(0.06, Observable::mass_loss);
+  add(0.07, Observable::shear_angle);
+  const std::vector<bool> has{true, true, true, false, true, true, true};
+  const std::vector<double> delta0{2, 7, 6, 0, -0.1, -0.2, 4};
+  std::vector<double> d = delta0;
+  pool_angle_delta(data, AngleDelta::per_opening, has, d);
+  CHECK(d == delta0);
+  d = delta0;
+  pool_angle_delta(data, AngleDelta::mean, has, d);
+  for (int i = 0; i < 3; ++i) CHECK(d[i] == Approx(5.0));
+  CHECK(d[3] == 0);  // no value there: no information, left alone
+  CHECK(d[4] == -0.1);
+  CHECK(d[5] == -0.2);
+  CHECK(d[6] == 4);  // one opening only
+  d = delta0;
+  pool_angle_delta(data, AngleDelta::linear, has, d);
+  // Least squares through (0.05, 2), (0.06, 7), (0.07, 6): slope 200 per m, mean 5 at 0.06.
+  CHECK(d[0] == Approx(3.0));
+  CHECK(d[1] == Approx(5.0));
+  CHECK(d[2] == Approx(7.0));
+  CHECK(d[3] == 0);
+  // A delta that is already a line is kept exactly.
+  std::vector<double> line{1, 2, 3, 0, 0, 0, 0};
+  pool_angle_delta(data, AngleDelta::linear, has, line);
+  CHECK(line[0] == Approx(1.0));
+  CHECK(line[2] == Approx(3.0));
 }
