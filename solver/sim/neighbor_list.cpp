@@ -68,37 +68,38 @@ unsigned char find_old_bridge(const NeighborList& old, std::int32_t a, std::int3
 void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m, const DomainBox& domain,
                            double skin_m, int threads, bool bridges, NeighborScratch* scratch) {
   const std::size_t n = p.size();
-  // Cells cover only the particles' bounding box, so a large, mostly empty domain costs nothing.
-  DomainBox bounds{Vec3::Constant(1e300), Vec3::Constant(-1e300)};
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!domain.contains(p.x[i])) lost_particle(p, i, domain);  // also catches NaN
-    bounds.lo = bounds.lo.cwiseMin(p.x[i]);
-    bounds.hi = bounds.hi.cwiseMax(p.x[i]);
-  }
-  if (n == 0) bounds = domain;
-  bounds.hi += Vec3::Constant(1e-9 + 1e-9 * cell_size_m);
-  CellGrid grid;
-  grid.init(bounds, cell_size_m);
-  std::vector<std::int32_t> cell(n);
-  for (std::size_t i = 0; i < n; ++i) cell[i] = grid.cell_of(p.x[i]);
-  // Counting sort by cell: neighbours in space become neighbours in memory.
-  const auto ncell = static_cast<std::size_t>(grid.cell_count());
-  std::vector<std::int32_t> start(ncell + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) ++start[cell[i] + 1];
-  for (std::size_t c = 0; c < ncell; ++c) start[c + 1] += start[c];
-  std::vector<std::int32_t> perm(n), fill(start.begin(), start.end() - 1);
-  for (std::size_t i = 0; i < n; ++i) perm[fill[cell[i]]++] = static_cast<std::int32_t>(i);
+  const int nt = std::max(1, threads);
   NeighborScratch local;
   NeighborScratch& sc = scratch ? *scratch : local;
-  p.permute(perm, sc.particles, std::max(1, threads));
-  std::vector<std::int32_t> sorted_cell(n);
-  for (std::size_t k = 0; k < n; ++k) sorted_cell[k] = cell[perm[k]];
-
-  NeighborList old = std::move(list);
+  const Particles& q = sc.particles;  // the new order, once sorted (swapped into p at the end)
+  // Everything in one parallel region; each step below gives the same arrays as the serial pass it replaces
+  // (bounds as a min/max reduction, the counting sort with per-thread counts of contiguous particle blocks, which
+  // keeps it stable, i.e. the same permutation), so the list and the particle order do not depend on the threads.
+  const Vec3 big = Vec3::Constant(1e300);
+  std::vector<Vec3> t_lo(static_cast<std::size_t>(nt), big), t_hi(static_cast<std::size_t>(nt), -big);
+  std::vector<std::size_t> t_lost(static_cast<std::size_t>(nt), n);
+  std::vector<std::int64_t> t_sum(static_cast<std::size_t>(nt), 0);
+  std::size_t lost = n;
+  CellGrid grid;
+  std::size_t ncell = 0;
+  NeighborList old;
   NeighborList& nl = list;
-  nl = std::move(sc.spare);  // only its storage: every entry is written below
-  nl.offsets.assign(n + 1, 0);
-  if (!bridges) nl.bridge.clear();
+  bool has_old = false;
+  if (!bridges) sc.spare.bridge.clear();
+  auto& cell = sc.cell;
+  auto& perm = sc.perm;
+  auto& sorted_cell = sc.sorted_cell;
+  auto& start = sc.start;
+  auto& counts = sc.counts;
+  auto& part_nb = sc.part_nb;
+  auto& part_h = sc.part_h;
+  auto& part_b = sc.part_b;
+  auto& part_l = sc.part_l;
+  part_nb.resize(static_cast<std::size_t>(nt));
+  part_h.resize(static_cast<std::size_t>(nt));
+  part_b.resize(static_cast<std::size_t>(nt));
+  part_l.resize(static_cast<std::size_t>(nt));
+  std::vector<std::int64_t> part_base(static_cast<std::size_t>(nt), 0);
 
   auto for_neighbors = [&](std::size_t i, auto&& visit) {
     const std::int32_t c = sorted_cell[i];
@@ -115,100 +116,206 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
           const std::int32_t cc = (z * grid.ny + y) * grid.nx + x;
           for (std::int32_t j = std::max<std::int32_t>(start[cc], static_cast<std::int32_t>(i) + 1);
                j < start[cc + 1]; ++j) {
-            const double cut = p.radius[i] + p.radius[j] + skin_m;
-            if ((p.x[i] - p.x[j]).squaredNorm() < cut * cut) visit(j);
+            const double cut = q.radius[i] + q.radius[j] + skin_m;
+            if ((q.x[i] - q.x[j]).squaredNorm() < cut * cut) visit(j);
           }
         }
       }
     }
   };
 
-  // One pass: each thread lists its contiguous block of rows into private arrays (with the carried-over history),
-  // which are then concatenated in row order (the same list as counting first and filling second).
-  const bool has_old = old.offsets.size() == n + 1;
-  const int nt = std::max(1, threads);
-  auto& part_nb = sc.part_nb;
-  auto& part_h = sc.part_h;
-  auto& part_b = sc.part_b;
-  auto& part_l = sc.part_l;
-  part_nb.resize(static_cast<std::size_t>(nt));
-  part_h.resize(static_cast<std::size_t>(nt));
-  part_b.resize(static_cast<std::size_t>(nt));
-  part_l.resize(static_cast<std::size_t>(nt));
-  for (std::size_t t = 0; t < static_cast<std::size_t>(nt); ++t) {
-    part_nb[t].clear();
-    part_h[t].clear();
-    part_b[t].clear();
-    part_l[t].clear();
-  }
-  std::vector<std::int64_t> part_base(static_cast<std::size_t>(nt), 0);
+  // Sized before the region (they depend on n only); the old list is restored if a particle is lost.
+  cell.resize(n);
+  perm.resize(n);
+  sorted_cell.resize(n);
+  Particles::resize_like(sc.particles, n);
+  old = std::move(list);
+  nl = std::move(sc.spare);  // only its storage: every entry is written below
+  nl.offsets.resize(n + 1);
+  nl.offsets[0] = 0;
+  has_old = old.offsets.size() == n + 1;
+  if (threads > 1) sc.cost.resize(n + 1);
+  sc.row_ext.resize(n);
+
 #pragma omp parallel num_threads(nt)
   {
     const auto t = static_cast<std::size_t>(omp_get_thread_num());
     const auto team = static_cast<std::size_t>(omp_get_num_threads());
     const std::size_t lo = n * t / team, hi = n * (t + 1) / team;
-    auto& nb = part_nb[t];
-    auto& hs = part_h[t];
-    auto& bs = part_b[t];
-    auto& ls = part_l[t];
-    // The old list's density of entries per row is a good guess (saves the regrowth copies).
-    const std::size_t guess = n > 0 ? old.neighbors.size() * (hi - lo) / n * 9 / 8 + 16 : 0;
-    nb.reserve(guess);
-    hs.reserve(guess);
-    ls.reserve(guess);
-    if (bridges) bs.reserve(guess);
-    for (std::size_t i = lo; i < hi; ++i) {
-      for_neighbors(i, [&](std::int32_t j) {
-        nb.push_back(j);
-        hs.push_back(has_old ? find_old(old, perm[i], perm[j]) : contact::ContactHistory{});
-        ls.push_back(hs.back().nonzero() ? 1 : 0);
-        if (bridges) bs.push_back(has_old ? find_old_bridge(old, perm[i], perm[j]) : 0);
-      });
-      nl.offsets[i + 1] = static_cast<std::int64_t>(nb.size());  // within the block; made global below
+    // Bounds of this block; the first particle outside the domain (also catches NaN).
+    {
+      Vec3 blo = big, bhi = -big;
+      std::size_t first_lost = n;
+      for (std::size_t i = lo; i < hi; ++i) {
+        if (!domain.contains(p.x[i])) {
+          first_lost = i;
+          break;
+        }
+        blo = blo.cwiseMin(p.x[i]);
+        bhi = bhi.cwiseMax(p.x[i]);
+      }
+      t_lo[t] = blo;
+      t_hi[t] = bhi;
+      t_lost[t] = first_lost;
     }
 #pragma omp barrier
 #pragma omp single
     {
-      std::int64_t entries = 0;
-      for (std::size_t u = 0; u < static_cast<std::size_t>(nt); ++u) {
-        part_base[u] = entries;
-        entries += static_cast<std::int64_t>(part_nb[u].size());
+      for (std::size_t u = 0; u < team; ++u) lost = std::min(lost, t_lost[u]);
+      if (lost == n) {
+        // Cells cover only the particles' bounding box, so a large, mostly empty domain costs nothing.
+        DomainBox bounds{big, -big};
+        for (std::size_t u = 0; u < team; ++u) {
+          bounds.lo = bounds.lo.cwiseMin(t_lo[u]);
+          bounds.hi = bounds.hi.cwiseMax(t_hi[u]);
+        }
+        if (n == 0) bounds = domain;
+        bounds.hi += Vec3::Constant(1e-9 + 1e-9 * cell_size_m);
+        grid.init(bounds, cell_size_m);
+        ncell = static_cast<std::size_t>(grid.cell_count());
+        start.resize(ncell + 1);
+        counts.resize(team * ncell);
       }
-      const auto e = static_cast<std::size_t>(entries);
-      nl.neighbors.resize(e);
-      nl.history.resize(e);
-      nl.live.resize(e);
-      if (bridges) nl.bridge.resize(e);
-    }  // the concatenation, each thread its block
-    const std::int64_t base = part_base[t];
-    for (std::size_t i = lo; i < hi; ++i) nl.offsets[i + 1] += base;
-    std::copy(nb.begin(), nb.end(), nl.neighbors.begin() + base);
-    std::copy(hs.begin(), hs.end(), nl.history.begin() + base);
-    std::copy(ls.begin(), ls.end(), nl.live.begin() + base);
-    if (bridges) std::copy(bs.begin(), bs.end(), nl.bridge.begin() + base);
-  }
-
-  // Rows split so that each thread gets about the same work: particles, entries, and the entries with history
-  // (pairs in contact, which the kernel evaluates) weighted kContact more.
-  constexpr std::int64_t kContact = 3;
-  nl.thread_rows.assign(threads + 1, n);
-  nl.thread_rows[0] = 0;
-  if (threads > 1) {
-    std::vector<std::int64_t> cost(n + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      std::int64_t c = 1 + (nl.offsets[i + 1] - nl.offsets[i]);
-      for (auto k = nl.offsets[i]; k < nl.offsets[i + 1]; ++k) c += kContact * nl.live[static_cast<std::size_t>(k)];
-      cost[i + 1] = cost[i] + c;
     }
-    const double total = static_cast<double>(cost[n]);
-    std::size_t row = 0;
-    for (int t = 1; t < threads; ++t) {
-      const double target = total * t / threads;
-      while (row < n && static_cast<double>(cost[row]) < target) ++row;
-      nl.thread_rows[t] = row;
+    if (lost == n) {
+      // Counting sort by cell (neighbours in space become neighbours in memory): counts per block ...
+      std::int32_t* cnt = counts.data() + t * ncell;
+      std::fill(cnt, cnt + ncell, 0);
+      for (std::size_t i = lo; i < hi; ++i) {
+        const std::int32_t c = grid.cell_of(p.x[i]);
+        cell[i] = c;
+        ++cnt[c];
+      }
+#pragma omp barrier
+      // ... the prefix sum over cells, giving each block its first slot in each cell (one thread: it is short, and a
+      // parallel one costs two more synchronisations) ...
+#pragma omp single
+      {
+        std::int32_t off = 0;
+        for (std::size_t c = 0; c < ncell; ++c) {
+          start[c] = off;
+          for (std::size_t u = 0; u < team; ++u) {
+            const std::int32_t k = counts[u * ncell + c];
+            counts[u * ncell + c] = off;
+            off += k;
+          }
+        }
+        start[ncell] = off;
+      }
+      // ... and the scatter, each block in particle order (stable).
+      for (std::size_t i = lo; i < hi; ++i) perm[static_cast<std::size_t>(cnt[cell[i]]++)] = static_cast<std::int32_t>(i);
+#pragma omp barrier
+      // The particles in the new order go to sc.particles (swapped in after the region), read from there below.
+      p.permute_copy_team(perm.data(), n, sc.particles);
+#pragma omp for schedule(static)
+      for (std::size_t k = 0; k < n; ++k) sorted_cell[k] = cell[static_cast<std::size_t>(perm[k])];
+      // One pass: each thread lists its contiguous block of rows into private arrays (with the carried-over
+      // history), which are then concatenated in row order (the same list as counting first and filling second).
+      // The same pass sums the rows' costs for the thread split (below) and notes each row's highest partner.
+      auto& nb = part_nb[t];
+      auto& hs = part_h[t];
+      auto& bs = part_b[t];
+      auto& ls = part_l[t];
+      nb.clear();
+      hs.clear();
+      bs.clear();
+      ls.clear();
+      // The old list's density of entries per row is a good guess (saves the regrowth copies).
+      const std::size_t guess = n > 0 ? old.neighbors.size() * (hi - lo) / n * 9 / 8 + 16 : 0;
+      nb.reserve(guess);
+      hs.reserve(guess);
+      ls.reserve(guess);
+      if (bridges) bs.reserve(guess);
+      // Rows split so that each thread gets about the same work: particles, entries, and the entries with history
+      // (pairs in contact, which the kernel evaluates) weighted kContact more. The cost prefix is summed per block
+      // (cost[i + 1] over the block's rows up to i); the search below adds the blocks before (integers: the same
+      // sums as a serial pass).
+      constexpr std::int64_t kContact = 3;
+      std::int64_t* cost = sc.cost.data();
+      std::int32_t* row_ext = sc.row_ext.data();
+      std::int64_t run = 0;
+      for (std::size_t i = lo; i < hi; ++i) {
+        const std::size_t first = nb.size();
+        std::int64_t live = 0;
+        std::int32_t ext = 0;
+        for_neighbors(i, [&](std::int32_t j) {
+          nb.push_back(j);
+          hs.push_back(has_old ? find_old(old, perm[i], perm[j]) : contact::ContactHistory{});
+          const unsigned char l = hs.back().nonzero() ? 1 : 0;
+          ls.push_back(l);
+          live += l;
+          ext = std::max(ext, j + 1);
+          if (bridges) bs.push_back(has_old ? find_old_bridge(old, perm[i], perm[j]) : 0);
+        });
+        nl.offsets[i + 1] = static_cast<std::int64_t>(nb.size());  // within the block; made global below
+        run += 1 + static_cast<std::int64_t>(nb.size() - first) + kContact * live;
+        if (threads > 1) cost[i + 1] = run;
+        row_ext[i] = ext;
+      }
+      t_sum[t] = run;
+#pragma omp barrier
+#pragma omp single
+      {
+        std::int64_t entries = 0;
+        for (std::size_t u = 0; u < team; ++u) {
+          part_base[u] = entries;
+          entries += static_cast<std::int64_t>(part_nb[u].size());
+        }
+        const auto e = static_cast<std::size_t>(entries);
+        nl.neighbors.resize(e);
+        nl.history.resize(e);
+        nl.live.resize(e);
+        if (bridges) nl.bridge.resize(e);
+        nl.thread_rows.assign(static_cast<std::size_t>(nt) + 1, n);
+        nl.thread_rows[0] = 0;
+        if (threads > 1) {
+          // block u holds rows [n u / team, n (u + 1) / team), its cost prefix in cost[lo_u + 1 .. hi_u]
+          std::vector<std::int64_t> cbase(team + 1, 0);
+          for (std::size_t u = 0; u < team; ++u) cbase[u + 1] = cbase[u] + t_sum[u];
+          const double total = static_cast<double>(cbase[team]);
+          auto global_cost = [&](std::size_t row) -> std::int64_t {
+            if (row == 0) return 0;
+            std::size_t u = 0;
+            while (n * (u + 1) / team < row) ++u;  // the block whose prefix holds entry `row`
+            return cbase[u] + cost[row];
+          };
+          // As the serial pass: row = the first index at or after the previous row with cost[row] >= target, or n.
+          std::size_t row = 0;
+          for (int u = 1; u < threads; ++u) {
+            const double target = total * u / threads;
+            std::size_t a = row, b = n;
+            while (a < b) {
+              const std::size_t mid = a + (b - a) / 2;
+              if (static_cast<double>(global_cost(mid)) < target) a = mid + 1;
+              else b = mid;
+            }
+            row = a;
+            nl.thread_rows[static_cast<std::size_t>(u)] = row;
+          }
+        }
+        // One past the highest index each thread's rows touch (NeighborList::set_thread_extents).
+        nl.thread_hi.assign(static_cast<std::size_t>(nt), 0);
+        for (std::size_t u = 0; u < static_cast<std::size_t>(nt); ++u) {
+          std::size_t ext = nl.thread_rows[u + 1];
+          for (std::size_t i = nl.thread_rows[u]; i < nl.thread_rows[u + 1]; ++i)
+            ext = std::max(ext, static_cast<std::size_t>(row_ext[i]));
+          nl.thread_hi[u] = ext;
+        }
+      }  // the concatenation, each thread its block
+      const std::int64_t base = part_base[t];
+      for (std::size_t i = lo; i < hi; ++i) nl.offsets[i + 1] += base;
+      std::copy(nb.begin(), nb.end(), nl.neighbors.begin() + base);
+      std::copy(hs.begin(), hs.end(), nl.history.begin() + base);
+      std::copy(ls.begin(), ls.end(), nl.live.begin() + base);
+      if (bridges) std::copy(bs.begin(), bs.end(), nl.bridge.begin() + base);
     }
   }
-  nl.set_thread_extents();
+  if (lost < n) {
+    sc.spare = std::move(nl);
+    nl = std::move(old);
+    lost_particle(p, lost, domain);
+  }
+  std::swap(p, sc.particles);  // sc.particles keeps the old order (and its storage for next time)
   sc.spare = std::move(old);
 }
 

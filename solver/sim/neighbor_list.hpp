@@ -47,6 +47,11 @@ struct NeighborScratch {
   std::vector<std::vector<std::int32_t>> part_nb;
   std::vector<std::vector<contact::ContactHistory>> part_h;
   std::vector<std::vector<unsigned char>> part_b, part_l;
+  /// The cell sort's arrays: cell per particle (old order), the permutation, cell per particle (new order), the
+  /// first entry of each cell, the per-thread counts (threads x cells) and the per-row cost of the thread split.
+  std::vector<std::int32_t> cell, perm, sorted_cell, start, counts;
+  std::vector<std::int64_t> cost;
+  std::vector<std::int32_t> row_ext;  ///< per row: one past its highest partner (0: no partner)
 };
 
 /// Sorts the particles by cell, builds the list for cutoff r_i + r_j + skin_m (the Verlet skin, or the

@@ -4,8 +4,7 @@
 
 namespace dd {
 
-void Particles::permute(const std::vector<std::int32_t>& perm, Particles& q, int threads) {
-  const std::size_t n = perm.size();
+void Particles::resize_like(Particles& q, std::size_t n) {
   // resize keeps the storage of the last call: no allocation, and only new elements are initialised
   q.id.resize(n);
   q.x.resize(n);
@@ -18,7 +17,10 @@ void Particles::permute(const std::vector<std::int32_t>& perm, Particles& q, int
   q.inv_mass.resize(n);
   q.inv_inertia.resize(n);
   q.wall_contacts.resize(n);
-#pragma omp parallel for schedule(static) num_threads(threads)
+}
+
+void Particles::permute_copy_team(const std::int32_t* perm, std::size_t n, Particles& q) const {
+#pragma omp for schedule(static) nowait
   for (std::size_t k = 0; k < n; ++k) {
     const auto i = static_cast<std::size_t>(perm[k]);
     q.id[k] = id[i];
@@ -33,6 +35,13 @@ void Particles::permute(const std::vector<std::int32_t>& perm, Particles& q, int
     q.inv_inertia[k] = inv_inertia[i];
     q.wall_contacts[k] = wall_contacts[i];
   }
+}
+
+void Particles::permute(const std::vector<std::int32_t>& perm, Particles& q, int threads) {
+  const std::size_t n = perm.size();
+  resize_like(q, n);
+#pragma omp parallel num_threads(threads)
+  permute_copy_team(perm.data(), n, q);
   std::swap(*this, q);
 }
 

@@ -30,7 +30,7 @@ Simulation Simulation::from_state(SimulationSetup setup, std::istream& in) {
   Simulation s(std::move(setup), Particles{}, NoRefresh{});
   s.load_state(in);
   s.init();
-  s.build_wall_candidates();  // a function of x_ref_ and the skin, exactly as at the last rebuild
+  s.build_wall_candidates(false);  // a function of x_ref_ and the skin, exactly as at the last rebuild
   s.set_xr();
   return s;
 }
@@ -76,9 +76,7 @@ void Simulation::set_wall_active(int wall, bool active) {
 void Simulation::rebuild() {
   rebuild_neighbor_list(p_, nlist_, cell_size_m_, setup_.domain, pair_reach_m_, setup_.threads, setup_.capillary.on,
                         &nscratch_);
-  x_ref_ = p_.x;
-  set_xr();
-  build_wall_candidates();
+  build_wall_candidates(true);  // also x_ref_ = x and the packed positions
   ++rebuilds_;
 }
 
@@ -87,22 +85,32 @@ void Simulation::set_xr() {
   for (std::size_t i = 0; i < p_.size(); ++i) xr_[i] = {p_.x[i].x(), p_.x[i].y(), p_.x[i].z(), p_.radius[i]};
 }
 
-void Simulation::build_wall_candidates() {
+void Simulation::build_wall_candidates(bool set_ref) {
   const std::size_t n = p_.size();
   const auto& walls = setup_.walls;
   const int nt = setup_.threads;
-  wall_offsets_.assign(n + 1, 0);
+  wall_offsets_.resize(n + 1);
+  wall_offsets_[0] = 0;
+  if (set_ref) {
+    x_ref_.resize(n);
+    xr_.resize(n);
+  }
   // Contiguous blocks of particles per thread, concatenated in order: the same CSR as a serial pass.
-  std::vector<std::vector<std::int32_t>> part(static_cast<std::size_t>(nt));
-  std::vector<std::size_t> block_end(static_cast<std::size_t>(nt), n);
+  auto& part = wall_part_;
+  part.resize(static_cast<std::size_t>(nt));
+  std::vector<std::size_t> block_base(static_cast<std::size_t>(nt) + 1, 0);
 #pragma omp parallel num_threads(nt)
   {
     const auto t = static_cast<std::size_t>(omp_get_thread_num());
     const auto team = static_cast<std::size_t>(omp_get_num_threads());
     const std::size_t lo = n * t / team, hi = n * (t + 1) / team;
-    block_end[t] = hi;
     std::vector<std::int32_t>& cand = part[t];
+    cand.clear();
     for (std::size_t i = lo; i < hi; ++i) {
+      if (set_ref) {
+        x_ref_[i] = p_.x[i];
+        xr_[i] = {p_.x[i].x(), p_.x[i].y(), p_.x[i].z(), p_.radius[i]};
+      }
       const std::size_t first = cand.size();
       // A wall farther than r + skin/2 now cannot be touched before the next rebuild; r + skin leaves margin.
       const double reach = p_.radius[i] + setup_.skin_m;
@@ -119,13 +127,16 @@ void Simulation::build_wall_candidates() {
         if (!candidate) slot = WallContactSlot{};
       }
     }
-  }
-  wall_candidates_.clear();
-  std::size_t row = 0;
-  for (std::size_t t = 0; t < part.size(); ++t) {
-    const auto base = static_cast<std::int32_t>(wall_candidates_.size());
-    for (; row < block_end[t]; ++row) wall_offsets_[row + 1] += base;
-    wall_candidates_.insert(wall_candidates_.end(), part[t].begin(), part[t].end());
+    block_base[t + 1] = cand.size();
+#pragma omp barrier
+#pragma omp single
+    {
+      for (std::size_t u = 0; u < team; ++u) block_base[u + 1] += block_base[u];
+      wall_candidates_.resize(block_base[team]);
+    }  // the concatenation, each thread its block
+    const auto base = static_cast<std::int32_t>(block_base[t]);
+    for (std::size_t i = lo; i < hi; ++i) wall_offsets_[i + 1] += base;
+    std::copy(cand.begin(), cand.end(), wall_candidates_.begin() + base);
   }
 }
 

@@ -82,7 +82,8 @@ class Simulation {
   Simulation(SimulationSetup setup, Particles particles, NoRefresh);
   void init();
   void rebuild();
-  void build_wall_candidates();
+  /// `set_ref`: also x_ref_ = x and the packed positions (a rebuild); a restored checkpoint keeps its x_ref_.
+  void build_wall_candidates(bool set_ref);
   /// `kick`: also the second half kick of step() (v += (F/m + g) dt/2, w += T/I dt/2), done per particle.
   /// `drift`: first step()'s first half kick and drift in the same parallel region (one fork and join per step);
   /// returns false, with no forces computed, when a particle moved far enough to need a list rebuild first.
@@ -110,6 +111,7 @@ class Simulation {
   void set_xr();
   /// Walls within radius + skin of each particle at the last rebuild (CSR); only these are checked each step.
   std::vector<std::int32_t> wall_offsets_, wall_candidates_;
+  std::vector<std::vector<std::int32_t>> wall_part_;  ///< per-thread parts of wall_candidates_ (kept storage)
   std::vector<std::vector<Vec3>> thread_f_, thread_t_;
   std::vector<contact::ContactBatch> thread_batch_;  ///< scratch of the batched pair loop, one per thread
   std::vector<std::vector<Vec3>> thread_wall_f_;
