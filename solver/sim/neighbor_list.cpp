@@ -65,6 +65,34 @@ unsigned char find_old_bridge(const NeighborList& old, std::int32_t a, std::int3
 
 }  // namespace
 
+void split_rows_by_cost(const std::int64_t* cost, const std::int64_t* block_sum, std::size_t n, std::size_t blocks,
+                        int parts, std::vector<std::size_t>& rows) {
+  rows.assign(static_cast<std::size_t>(std::max(1, parts)) + 1, n);
+  rows[0] = 0;
+  std::vector<std::int64_t> base(blocks + 1, 0);
+  for (std::size_t u = 0; u < blocks; ++u) base[u + 1] = base[u] + block_sum[u];
+  const double total = static_cast<double>(base[blocks]);
+  auto global_cost = [&](std::size_t row) -> std::int64_t {
+    if (row == 0) return 0;
+    std::size_t u = 0;
+    while (n * (u + 1) / blocks < row) ++u;  // the block whose prefix holds entry `row`
+    return base[u] + cost[row];
+  };
+  // As a serial pass over the global prefix: the first row at or after the previous one with cost >= target, or n.
+  std::size_t row = 0;
+  for (int u = 1; u < parts; ++u) {
+    const double target = total * u / parts;
+    std::size_t a = row, b = n;
+    while (a < b) {
+      const std::size_t mid = a + (b - a) / 2;
+      if (static_cast<double>(global_cost(mid)) < target) a = mid + 1;
+      else b = mid;
+    }
+    row = a;
+    rows[static_cast<std::size_t>(u)] = row;
+  }
+}
+
 void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m, const DomainBox& domain,
                            double skin_m, int threads, bool bridges, NeighborScratch* scratch) {
   const std::size_t n = p.size();
@@ -268,31 +296,7 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
         if (bridges) nl.bridge.resize(e);
         nl.thread_rows.assign(static_cast<std::size_t>(nt) + 1, n);
         nl.thread_rows[0] = 0;
-        if (threads > 1) {
-          // block u holds rows [n u / team, n (u + 1) / team), its cost prefix in cost[lo_u + 1 .. hi_u]
-          std::vector<std::int64_t> cbase(team + 1, 0);
-          for (std::size_t u = 0; u < team; ++u) cbase[u + 1] = cbase[u] + t_sum[u];
-          const double total = static_cast<double>(cbase[team]);
-          auto global_cost = [&](std::size_t row) -> std::int64_t {
-            if (row == 0) return 0;
-            std::size_t u = 0;
-            while (n * (u + 1) / team < row) ++u;  // the block whose prefix holds entry `row`
-            return cbase[u] + cost[row];
-          };
-          // As the serial pass: row = the first index at or after the previous row with cost[row] >= target, or n.
-          std::size_t row = 0;
-          for (int u = 1; u < threads; ++u) {
-            const double target = total * u / threads;
-            std::size_t a = row, b = n;
-            while (a < b) {
-              const std::size_t mid = a + (b - a) / 2;
-              if (static_cast<double>(global_cost(mid)) < target) a = mid + 1;
-              else b = mid;
-            }
-            row = a;
-            nl.thread_rows[static_cast<std::size_t>(u)] = row;
-          }
-        }
+        if (threads > 1) split_rows_by_cost(cost, t_sum.data(), n, team, threads, nl.thread_rows);
         // One past the highest index each thread's rows touch (NeighborList::set_thread_extents).
         nl.thread_hi.assign(static_cast<std::size_t>(nt), 0);
         for (std::size_t u = 0; u < static_cast<std::size_t>(nt); ++u) {

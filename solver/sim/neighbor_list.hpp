@@ -59,6 +59,12 @@ struct NeighborScratch {
 /// the old list over by particle identity. Throws PhysicsError if a particle is outside the domain.
 /// Cells of edge >= `cell_size_m` (the largest interaction distance) are laid over the particles' bounding box.
 /// `bridges`: also keep (and carry over) the capillary bridge flags.
+/// Splits rows [0, n) into `parts` ranges of about equal cost (rows[0] = 0, rows[parts] = n): range u ends at the
+/// first row whose cost prefix reaches total u / parts. `cost[i + 1]` is the cost prefix of row i within its block
+/// (blocks of rows [n u / blocks, n (u + 1) / blocks)); `block_sum[u]` is block u's total.
+void split_rows_by_cost(const std::int64_t* cost, const std::int64_t* block_sum, std::size_t n, std::size_t blocks,
+                        int parts, std::vector<std::size_t>& rows);
+
 void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m, const DomainBox& domain,
                            double skin_m, int threads, bool bridges = false, NeighborScratch* scratch = nullptr);
 

@@ -342,29 +342,43 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
         count = 0;
       };
       const PosRadius* xr = xr_.data();
+      // The arrays through local pointers and the row's own values in locals: the stores to `live` (a char, which
+      // may alias anything) would otherwise make the compiler reload every array pointer and the row's values for
+      // each entry. Nothing here is written by flush() (forces, torques and histories only).
+      const std::int64_t* off = nlist_.offsets.data();
+      const std::int32_t* nbr = nlist_.neighbors.data();
+      unsigned char* live_of = nlist_.live.data();
+      ContactHistory* hist = nlist_.history.data();
+      const double* mass = p_.mass.data();
+      const Vec3* vel = p_.v.data();
+      const Vec3* omega = p_.w.data();
       for (std::size_t i = row_begin; i < row_end; ++i) {
         const PosRadius a = xr[i];
         const double ri = a.r;
-        for (auto k = nlist_.offsets[i]; k < nlist_.offsets[i + 1]; ++k) {
-          const auto j = static_cast<std::size_t>(nlist_.neighbors[static_cast<std::size_t>(k)]);
+        const double mi = mass[i];
+        const Vec3 vi = vel[i];
+        const double wix = omega[i].x(), wiy = omega[i].y(), wiz = omega[i].z();
+        const std::int64_t k_end = off[i + 1];
+        for (std::int64_t k = off[i]; k < k_end; ++k) {
+          const auto j = static_cast<std::size_t>(nbr[k]);
           const PosRadius b = xr[j];
           // x_i - x_j and its squared norm exactly as Eigen forms them: (dx dx + dy dy) + dz dz.
           const double dxx = a.x - b.x, dxy = a.y - b.y, dxz = a.z - b.z;
           const double rj = b.r;
           const double rsum = ri + rj;
           const double dist2 = (dxx * dxx + dxy * dxy) + dxz * dxz;
-          unsigned char& live = nlist_.live[static_cast<std::size_t>(k)];
+          unsigned char& live = live_of[k];
           if (dist2 >= rsum * rsum) {
             // Memory cleared at separation, as in the scalar loop; entries known to be zero are not read.
             if (live) {
-              ContactHistory& h = nlist_.history[static_cast<std::size_t>(k)];
+              ContactHistory& h = hist[k];
               if (h.nonzero()) h = ContactHistory{};
               live = 0;
             }
             continue;
           }
           live = 1;
-          const ContactHistory& h = nlist_.history[static_cast<std::size_t>(k)];
+          const ContactHistory& h = hist[k];
           const std::size_t c = count;
           bi[c] = static_cast<std::int32_t>(i);
           bj[c] = static_cast<std::int32_t>(j);
@@ -375,18 +389,19 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
           B.dist2[c] = dist2;
           B.ri[c] = ri;
           B.rj[c] = rj;
-          B.mi[c] = p_.mass[i];
-          B.mj[c] = p_.mass[j];
-          const Vec3 vr = p_.v[i] - p_.v[j];
+          B.mi[c] = mi;
+          B.mj[c] = mass[j];
+          const Vec3 vr = vi - vel[j];
           B.vx[c] = vr.x();
           B.vy[c] = vr.y();
           B.vz[c] = vr.z();
-          B.wix[c] = p_.w[i].x();
-          B.wiy[c] = p_.w[i].y();
-          B.wiz[c] = p_.w[i].z();
-          B.wjx[c] = p_.w[j].x();
-          B.wjy[c] = p_.w[j].y();
-          B.wjz[c] = p_.w[j].z();
+          B.wix[c] = wix;
+          B.wiy[c] = wiy;
+          B.wiz[c] = wiz;
+          const Vec3& wj = omega[j];
+          B.wjx[c] = wj.x();
+          B.wjy[c] = wj.y();
+          B.wjz[c] = wj.z();
           B.sx[c] = h.shear.x();
           B.sy[c] = h.shear.y();
           B.sz[c] = h.shear.z();
