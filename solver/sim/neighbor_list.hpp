@@ -43,7 +43,7 @@ struct NeighborList {
 /// rebuild reuses memory instead of allocating, zeroing and page-faulting it afresh.
 struct NeighborScratch {
   NeighborList spare;
-  Particles particles;  ///< the particles' previous order (Particles::permute's scratch)
+  Particles particles;  ///< the particles' previous order (the target of Particles::permute_copy_team)
   std::vector<std::vector<std::int32_t>> part_nb;
   std::vector<std::vector<contact::ContactHistory>> part_h;
   std::vector<std::vector<unsigned char>> part_b, part_l;

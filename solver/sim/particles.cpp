@@ -37,12 +37,4 @@ void Particles::permute_copy_team(const std::int32_t* perm, std::size_t n, Parti
   }
 }
 
-void Particles::permute(const std::vector<std::int32_t>& perm, Particles& q, int threads) {
-  const std::size_t n = perm.size();
-  resize_like(q, n);
-#pragma omp parallel num_threads(threads)
-  permute_copy_team(perm.data(), n, q);
-  std::swap(*this, q);
-}
-
 }  // namespace dd

@@ -47,11 +47,9 @@ struct Particles {
     wall_contacts.push_back(WallSlots{});
   }
 
-  /// Reorders so that new[k] = old[perm[k]], with `threads` threads, via `scratch` (left holding the old order,
-  /// its storage reused next time).
-  void permute(const std::vector<std::int32_t>& perm, Particles& scratch, int threads);
-  /// The copy of permute() as an orphaned `omp for` (each thread of the calling team copies its share; no barrier
-  /// at its end): scratch[k] = this[perm[k]]. `scratch` must already have size perm.size() (resize_like()).
+  /// The reordering copy scratch[k] = this[perm[k]] (the neighbour-list rebuild's cell sort) as an orphaned `omp for`:
+  /// each thread of the calling team copies its share, with no barrier at the end. `scratch` must already have
+  /// size n (resize_like()); swapping it in afterwards leaves it holding the old order, its storage reused next time.
   void permute_copy_team(const std::int32_t* perm, std::size_t n, Particles& scratch) const;
   /// Sizes every array of `q` to n (keeping its storage).
   static void resize_like(Particles& q, std::size_t n);
