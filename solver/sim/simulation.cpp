@@ -30,7 +30,7 @@ Simulation Simulation::from_state(SimulationSetup setup, std::istream& in) {
   Simulation s(std::move(setup), Particles{}, NoRefresh{});
   s.load_state(in);
   s.init();
-  s.build_wall_candidates();  // a function of x_ref_ and the skin, exactly as at the last rebuild
+  s.build_wall_candidates(false);  // a function of x_ref_ and the skin, exactly as at the last rebuild
   s.set_xr();
   return s;
 }
@@ -76,9 +76,7 @@ void Simulation::set_wall_active(int wall, bool active) {
 void Simulation::rebuild() {
   rebuild_neighbor_list(p_, nlist_, cell_size_m_, setup_.domain, pair_reach_m_, setup_.threads, setup_.capillary.on,
                         &nscratch_);
-  x_ref_ = p_.x;
-  set_xr();
-  build_wall_candidates();
+  build_wall_candidates(true);  // also x_ref_ = x and the packed positions
   ++rebuilds_;
 }
 
@@ -87,22 +85,32 @@ void Simulation::set_xr() {
   for (std::size_t i = 0; i < p_.size(); ++i) xr_[i] = {p_.x[i].x(), p_.x[i].y(), p_.x[i].z(), p_.radius[i]};
 }
 
-void Simulation::build_wall_candidates() {
+void Simulation::build_wall_candidates(bool set_ref) {
   const std::size_t n = p_.size();
   const auto& walls = setup_.walls;
   const int nt = setup_.threads;
-  wall_offsets_.assign(n + 1, 0);
+  wall_offsets_.resize(n + 1);
+  wall_offsets_[0] = 0;
+  if (set_ref) {
+    x_ref_.resize(n);
+    xr_.resize(n);
+  }
   // Contiguous blocks of particles per thread, concatenated in order: the same CSR as a serial pass.
-  std::vector<std::vector<std::int32_t>> part(static_cast<std::size_t>(nt));
-  std::vector<std::size_t> block_end(static_cast<std::size_t>(nt), n);
+  auto& part = wall_part_;
+  part.resize(static_cast<std::size_t>(nt));
+  std::vector<std::size_t> block_base(static_cast<std::size_t>(nt) + 1, 0);
 #pragma omp parallel num_threads(nt)
   {
     const auto t = static_cast<std::size_t>(omp_get_thread_num());
     const auto team = static_cast<std::size_t>(omp_get_num_threads());
     const std::size_t lo = n * t / team, hi = n * (t + 1) / team;
-    block_end[t] = hi;
     std::vector<std::int32_t>& cand = part[t];
+    cand.clear();
     for (std::size_t i = lo; i < hi; ++i) {
+      if (set_ref) {
+        x_ref_[i] = p_.x[i];
+        xr_[i] = {p_.x[i].x(), p_.x[i].y(), p_.x[i].z(), p_.radius[i]};
+      }
       const std::size_t first = cand.size();
       // A wall farther than r + skin/2 now cannot be touched before the next rebuild; r + skin leaves margin.
       const double reach = p_.radius[i] + setup_.skin_m;
@@ -119,13 +127,16 @@ void Simulation::build_wall_candidates() {
         if (!candidate) slot = WallContactSlot{};
       }
     }
-  }
-  wall_candidates_.clear();
-  std::size_t row = 0;
-  for (std::size_t t = 0; t < part.size(); ++t) {
-    const auto base = static_cast<std::int32_t>(wall_candidates_.size());
-    for (; row < block_end[t]; ++row) wall_offsets_[row + 1] += base;
-    wall_candidates_.insert(wall_candidates_.end(), part[t].begin(), part[t].end());
+    block_base[t + 1] = cand.size();
+#pragma omp barrier
+#pragma omp single
+    {
+      for (std::size_t u = 0; u < team; ++u) block_base[u + 1] += block_base[u];
+      wall_candidates_.resize(block_base[team]);
+    }  // the concatenation, each thread its block
+    const auto base = static_cast<std::int32_t>(block_base[t]);
+    for (std::size_t i = lo; i < hi; ++i) wall_offsets_[i + 1] += base;
+    std::copy(cand.begin(), cand.end(), wall_candidates_.begin() + base);
   }
 }
 
@@ -331,29 +342,43 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
         count = 0;
       };
       const PosRadius* xr = xr_.data();
+      // The arrays through local pointers and the row's own values in locals: the stores to `live` (a char, which
+      // may alias anything) would otherwise make the compiler reload every array pointer and the row's values for
+      // each entry. Nothing here is written by flush() (forces, torques and histories only).
+      const std::int64_t* off = nlist_.offsets.data();
+      const std::int32_t* nbr = nlist_.neighbors.data();
+      unsigned char* live_of = nlist_.live.data();
+      ContactHistory* hist = nlist_.history.data();
+      const double* mass = p_.mass.data();
+      const Vec3* vel = p_.v.data();
+      const Vec3* omega = p_.w.data();
       for (std::size_t i = row_begin; i < row_end; ++i) {
         const PosRadius a = xr[i];
         const double ri = a.r;
-        for (auto k = nlist_.offsets[i]; k < nlist_.offsets[i + 1]; ++k) {
-          const auto j = static_cast<std::size_t>(nlist_.neighbors[static_cast<std::size_t>(k)]);
+        const double mi = mass[i];
+        const Vec3 vi = vel[i];
+        const double wix = omega[i].x(), wiy = omega[i].y(), wiz = omega[i].z();
+        const std::int64_t k_end = off[i + 1];
+        for (std::int64_t k = off[i]; k < k_end; ++k) {
+          const auto j = static_cast<std::size_t>(nbr[k]);
           const PosRadius b = xr[j];
           // x_i - x_j and its squared norm exactly as Eigen forms them: (dx dx + dy dy) + dz dz.
           const double dxx = a.x - b.x, dxy = a.y - b.y, dxz = a.z - b.z;
           const double rj = b.r;
           const double rsum = ri + rj;
           const double dist2 = (dxx * dxx + dxy * dxy) + dxz * dxz;
-          unsigned char& live = nlist_.live[static_cast<std::size_t>(k)];
+          unsigned char& live = live_of[k];
           if (dist2 >= rsum * rsum) {
             // Memory cleared at separation, as in the scalar loop; entries known to be zero are not read.
             if (live) {
-              ContactHistory& h = nlist_.history[static_cast<std::size_t>(k)];
+              ContactHistory& h = hist[k];
               if (h.nonzero()) h = ContactHistory{};
               live = 0;
             }
             continue;
           }
           live = 1;
-          const ContactHistory& h = nlist_.history[static_cast<std::size_t>(k)];
+          const ContactHistory& h = hist[k];
           const std::size_t c = count;
           bi[c] = static_cast<std::int32_t>(i);
           bj[c] = static_cast<std::int32_t>(j);
@@ -364,18 +389,19 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
           B.dist2[c] = dist2;
           B.ri[c] = ri;
           B.rj[c] = rj;
-          B.mi[c] = p_.mass[i];
-          B.mj[c] = p_.mass[j];
-          const Vec3 vr = p_.v[i] - p_.v[j];
+          B.mi[c] = mi;
+          B.mj[c] = mass[j];
+          const Vec3 vr = vi - vel[j];
           B.vx[c] = vr.x();
           B.vy[c] = vr.y();
           B.vz[c] = vr.z();
-          B.wix[c] = p_.w[i].x();
-          B.wiy[c] = p_.w[i].y();
-          B.wiz[c] = p_.w[i].z();
-          B.wjx[c] = p_.w[j].x();
-          B.wjy[c] = p_.w[j].y();
-          B.wjz[c] = p_.w[j].z();
+          B.wix[c] = wix;
+          B.wiy[c] = wiy;
+          B.wiz[c] = wiz;
+          const Vec3& wj = omega[j];
+          B.wjx[c] = wj.x();
+          B.wjy[c] = wj.y();
+          B.wjz[c] = wj.z();
           B.sx[c] = h.shear.x();
           B.sy[c] = h.shear.y();
           B.sz[c] = h.shear.z();
