@@ -8,6 +8,7 @@ add_executable(solver_tests
   guards_test.cpp
   hertz_impact_test.cpp
   liggghts_io_test.cpp
+  neighbor_list_test.cpp
   oblique_impact_test.cpp
   restitution_test.cpp
   rolling_test.cpp
