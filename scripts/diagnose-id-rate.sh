@@ -1,7 +1,7 @@
 #!/bin/bash
 # Identification rate of the discrepancy loop (docs/diagnose.md "Identification rate"): for each seed, synthetic
 # measurements with a hidden effect drawn from the seed, then dem-diagnose; also null data (no effect). Prints one
-# line per seed and the rates. Runs outside CI: each seed is about 50 solver runs of data/cases/diagnose.toml.
+# line per seed and the rates. Runs outside CI: each seed is 80-160 solver runs of data/cases/diagnose.toml.
 #   scripts/diagnose-id-rate.sh [FIRST_SEED] [LAST_SEED] [NULL_SEEDS]      (defaults 1 10 3)
 # Env: BUILD (default build), WORK (default out/diagnose-id-rate), PROCS (default nproc), SOLVER (dem-run).
 # Resumable: finished runs are reused, so a stopped call continues where it was.
