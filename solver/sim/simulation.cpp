@@ -82,7 +82,7 @@ void Simulation::rebuild() {
 
 void Simulation::set_xr() {
   xr_.resize(p_.size());
-  for (std::size_t i = 0; i < p_.size(); ++i) xr_[i] = {p_.x[i].x(), p_.x[i].y(), p_.x[i].z(), p_.radius[i]};
+  for (std::size_t i = 0; i < p_.size(); ++i) xr_[i] = packed(i);
 }
 
 void Simulation::build_wall_candidates(bool set_ref) {
@@ -109,7 +109,7 @@ void Simulation::build_wall_candidates(bool set_ref) {
     for (std::size_t i = lo; i < hi; ++i) {
       if (set_ref) {
         x_ref_[i] = p_.x[i];
-        xr_[i] = {p_.x[i].x(), p_.x[i].y(), p_.x[i].z(), p_.radius[i]};
+        xr_[i] = packed(i);
       }
       const std::size_t first = cand.size();
       // A wall farther than r + skin/2 now cannot be touched before the next rebuild; r + skin leaves margin.

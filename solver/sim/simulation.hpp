@@ -108,6 +108,7 @@ class Simulation {
     double x, y, z, r;
   };
   std::vector<PosRadius> xr_;
+  PosRadius packed(std::size_t i) const { return {p_.x[i].x(), p_.x[i].y(), p_.x[i].z(), p_.radius[i]}; }
   void set_xr();
   /// Walls within radius + skin of each particle at the last rebuild (CSR); only these are checked each step.
   std::vector<std::int32_t> wall_offsets_, wall_candidates_;
