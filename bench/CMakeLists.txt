@@ -7,3 +7,7 @@ set_target_properties(bench_solver PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT
 add_executable(settled_energy settled_energy.cpp)
 target_link_libraries(settled_energy PRIVATE dd_solver)
 set_target_properties(settled_energy PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+add_executable(bench_isa bench_isa.cpp)
+target_link_libraries(bench_isa PRIVATE dd_solver)
+set_target_properties(bench_isa PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

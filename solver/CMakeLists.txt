@@ -25,7 +25,9 @@ target_compile_options(dd_solver PRIVATE $<$<CONFIG:Release>:-O3>)
 target_compile_options(dd_solver PRIVATE -fno-math-errno)
 # The batch kernel computes both sides of its selects; -fno-trapping-math lets the compiler do that in vector
 # registers (no FP exception flags are read anywhere; roundings and operation order are unchanged).
-set_source_files_properties(contact/contact_batch.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+# -ffp-contract=off: its AVX-512 copy would otherwise fuse multiplies and adds (AVX-512F has FMA), and round
+# differently from the scalar law (tests/solver/contact_batch_test.cpp fails without it).
+set_source_files_properties(contact/contact_batch.cpp PROPERTIES COMPILE_OPTIONS "-fno-trapping-math;-ffp-contract=off")
 
 add_executable(dem-run apps/dem_run.cpp)
 target_link_libraries(dem-run PRIVATE dd_solver CLI11::CLI11)

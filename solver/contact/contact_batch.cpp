@@ -1,6 +1,9 @@
 #include "contact/contact_batch.hpp"
 
+#include <atomic>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace dd::contact {
 namespace {
@@ -163,7 +166,9 @@ __attribute__((always_inline)) inline void batch_body(const PairConstants& pc, C
   }
 }
 
-// AVX2 (without FMA: no contraction, the same roundings) where the CPU has it, SSE2 otherwise.
+// SSE2, AVX2 and AVX-512 copies of the kernel, the widest the CPU has chosen at run time. None contracts a multiply
+// and an add (-ffp-contract=off for this file; AVX2 is compiled without FMA anyway), so all round alike. AVX-512
+// (8 lanes) measured 10-15 % faster per step than AVX2 on the settled 3k and 10k beds (bench/bench_isa.cpp).
 using BatchFn = void (*)(const PairConstants&, ContactBatch&, std::size_t, double, bool);
 template <bool Roll, CohesionModel Coh, bool Wall>
 void batch_sse2(const PairConstants& pc, ContactBatch& b, std::size_t count, double dt, bool reduce) {
@@ -177,25 +182,78 @@ __attribute__((target("avx2"))) void batch_avx2(const PairConstants& pc, Contact
   else batch_body<Roll, Coh, false, Wall>(pc, b, count, dt);
 }
 template <bool Roll, CohesionModel Coh, bool Wall>
-BatchFn pick() {
-  return __builtin_cpu_supports("avx2") ? &batch_avx2<Roll, Coh, Wall> : &batch_sse2<Roll, Coh, Wall>;
+__attribute__((target("avx512f"))) void batch_avx512(const PairConstants& pc, ContactBatch& b, std::size_t count,
+                                                     double dt, bool reduce) {
+  if (reduce) batch_body<Roll, Coh, true, Wall>(pc, b, count, dt);
+  else batch_body<Roll, Coh, false, Wall>(pc, b, count, dt);
 }
+template <bool Roll, CohesionModel Coh, bool Wall>
+BatchFn pick(BatchIsa isa) {
+  switch (isa) {
+    case BatchIsa::kAvx512: return &batch_avx512<Roll, Coh, Wall>;
+    case BatchIsa::kAvx2: return &batch_avx2<Roll, Coh, Wall>;
+    default: return &batch_sse2<Roll, Coh, Wall>;
+  }
+}
+
+/// [wall][EPSD2][cohesion none, SJKR, SJKR2] for one instruction set.
+struct KernelTable {
+  BatchFn fn[2][2][3];
+  explicit KernelTable(BatchIsa isa)
+      : fn{{{pick<false, CohesionModel::kNone, false>(isa), pick<false, CohesionModel::kSjkr, false>(isa),
+             pick<false, CohesionModel::kSjkr2, false>(isa)},
+            {pick<true, CohesionModel::kNone, false>(isa), pick<true, CohesionModel::kSjkr, false>(isa),
+             pick<true, CohesionModel::kSjkr2, false>(isa)}},
+           {{pick<false, CohesionModel::kNone, true>(isa), pick<false, CohesionModel::kSjkr, true>(isa),
+             pick<false, CohesionModel::kSjkr2, true>(isa)},
+            {pick<true, CohesionModel::kNone, true>(isa), pick<true, CohesionModel::kSjkr, true>(isa),
+             pick<true, CohesionModel::kSjkr2, true>(isa)}}} {}
+};
+
+BatchIsa widest_supported() {
+  if (__builtin_cpu_supports("avx512f")) return BatchIsa::kAvx512;
+  if (__builtin_cpu_supports("avx2")) return BatchIsa::kAvx2;
+  return BatchIsa::kSse2;
+}
+
+std::atomic<int> forced_isa{-1};  // -1: the automatic choice
 
 }  // namespace
 
+const char* to_string(BatchIsa isa) {
+  switch (isa) {
+    case BatchIsa::kAvx512: return "avx512";
+    case BatchIsa::kAvx2: return "avx2";
+    default: return "sse2";
+  }
+}
+
+bool batch_isa_supported(BatchIsa isa) {
+  switch (isa) {
+    case BatchIsa::kAvx512: return __builtin_cpu_supports("avx512f");
+    case BatchIsa::kAvx2: return __builtin_cpu_supports("avx2");
+    default: return true;
+  }
+}
+
+BatchIsa batch_isa() {
+  static const BatchIsa automatic = widest_supported();
+  const int f = forced_isa.load(std::memory_order_relaxed);
+  return f < 0 ? automatic : static_cast<BatchIsa>(f);
+}
+
+void force_batch_isa(std::optional<BatchIsa> isa) {
+  if (isa && !batch_isa_supported(*isa))
+    throw std::invalid_argument(std::string("this CPU does not support the ") + to_string(*isa) + " batch kernel");
+  forced_isa.store(isa ? static_cast<int>(*isa) : -1, std::memory_order_relaxed);
+}
+
 void evaluate_contact_batch(RollingModel r, CohesionModel c, const PairConstants& pc, ContactBatch& b,
                             std::size_t count, double dt, bool reduce, bool wall) {
-  static const BatchFn table[2][2][3] = {
-      {{pick<false, CohesionModel::kNone, false>(), pick<false, CohesionModel::kSjkr, false>(),
-        pick<false, CohesionModel::kSjkr2, false>()},
-       {pick<true, CohesionModel::kNone, false>(), pick<true, CohesionModel::kSjkr, false>(),
-        pick<true, CohesionModel::kSjkr2, false>()}},
-      {{pick<false, CohesionModel::kNone, true>(), pick<false, CohesionModel::kSjkr, true>(),
-        pick<false, CohesionModel::kSjkr2, true>()},
-       {pick<true, CohesionModel::kNone, true>(), pick<true, CohesionModel::kSjkr, true>(),
-        pick<true, CohesionModel::kSjkr2, true>()}}};
+  static const KernelTable tables[3] = {KernelTable(BatchIsa::kSse2), KernelTable(BatchIsa::kAvx2),
+                                        KernelTable(BatchIsa::kAvx512)};
   const int ci = c == CohesionModel::kSjkr ? 1 : c == CohesionModel::kSjkr2 ? 2 : 0;
-  table[wall ? 1 : 0][r == RollingModel::kEpsd2 ? 1 : 0][ci](pc, b, count, dt, reduce);
+  tables[static_cast<int>(batch_isa())].fn[wall ? 1 : 0][r == RollingModel::kEpsd2 ? 1 : 0][ci](pc, b, count, dt, reduce);
 }
 
 }  // namespace dd::contact

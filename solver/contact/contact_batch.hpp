@@ -1,12 +1,13 @@
 #pragma once
 /// The particle-particle contact law of contact_law.hpp for a batch of contacts in structure-of-arrays form,
-/// written so that the compiler vectorises it across contacts (SSE2 everywhere; AVX2 where the CPU has it, chosen
-/// at run time). Every lane performs exactly the IEEE operations of evaluate_contact, in the same order (Eigen's
+/// written so that the compiler vectorises it across contacts (SSE2 everywhere; AVX2 or AVX-512 where the CPU has
+/// it, chosen at run time). Every lane performs exactly the IEEE operations of evaluate_contact, in the same order (Eigen's
 /// 3-vector dot products are (x x' + y y') + z z', its cross products the textbook formula; no FMA), so the results
 /// are bit-identical to the scalar law. Covered: rolling none or EPSD2 with the rotation memory, cohesion none,
 /// SJKR or SJKR2, no capillary bridges; particle pairs and particle-wall contacts; compute_forces uses the scalar
 /// law for everything else.
 #include <cstddef>
+#include <optional>
 
 #include "case/case_config.hpp"
 #include "contact/effective_properties.hpp"
@@ -37,6 +38,17 @@ struct alignas(64) ContactBatch {
 inline bool batch_supported(RollingModel r, const PairConstants& pc, bool capillary) {
   return !capillary && (r == RollingModel::kNone || (r == RollingModel::kEpsd2 && pc.rolling_history_mode == 0));
 }
+
+/// The instruction sets the batch kernel is compiled for. Every one gives bit-identical results: the kernel's file
+/// is compiled with -ffp-contract=off, so AVX-512 (which has FMA) does not fuse a multiply and an add either.
+enum class BatchIsa { kSse2 = 0, kAvx2 = 1, kAvx512 = 2 };
+const char* to_string(BatchIsa isa);
+bool batch_isa_supported(BatchIsa isa);  ///< whether this CPU runs it
+/// The one evaluate_contact_batch uses: the widest this CPU supports, unless force_batch_isa chose one.
+BatchIsa batch_isa();
+/// For benchmarks and tests (an A/B of the instruction sets on identical work): every later call uses `isa`;
+/// std::nullopt restores the automatic choice. Throws std::invalid_argument when the CPU does not support `isa`.
+void force_batch_isa(std::optional<BatchIsa> isa);
 
 /// Evaluates lanes [0, count) of `b`: particle pairs with the constants `pc`, or (`wall`) particle-wall contacts
 /// (dx, dist2: x_i minus the closest wall point; ri, mi, v, w_i of the particle; constants per lane; pc unused).
