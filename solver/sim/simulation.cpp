@@ -82,7 +82,11 @@ void Simulation::rebuild() {
 
 void Simulation::set_xr() {
   xr_.resize(p_.size());
-  for (std::size_t i = 0; i < p_.size(); ++i) xr_[i] = packed(i);
+  vm_.resize(p_.size());
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    xr_[i] = packed(i);
+    vm_[i] = packed_motion(i);
+  }
 }
 
 void Simulation::build_wall_candidates(bool set_ref) {
@@ -94,6 +98,7 @@ void Simulation::build_wall_candidates(bool set_ref) {
   if (set_ref) {
     x_ref_.resize(n);
     xr_.resize(n);
+    vm_.resize(n);
   }
   // Contiguous blocks of particles per thread, concatenated in order: the same CSR as a serial pass.
   auto& part = wall_part_;
@@ -110,6 +115,7 @@ void Simulation::build_wall_candidates(bool set_ref) {
       if (set_ref) {
         x_ref_[i] = p_.x[i];
         xr_[i] = packed(i);
+        vm_[i] = packed_motion(i);
       }
       const std::size_t first = cand.size();
       // A wall farther than r + skin/2 now cannot be touched before the next rebuild; r + skin leaves margin.
@@ -286,6 +292,7 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
         xr_[i].x = x[0];
         xr_[i].y = x[1];
         xr_[i].z = x[2];
+        vm_[i] = packed_motion(i);  // after the half kick: the velocities the forces see
         p_.f[i] = Vec3::Zero();
         p_.t[i] = Vec3::Zero();
         const double ex = x[0] - xr[0], ey = x[1] - xr[1], ez = x[2] - xr[2];
@@ -349,15 +356,14 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
       const std::int32_t* nbr = nlist_.neighbors.data();
       unsigned char* live_of = nlist_.live.data();
       ContactHistory* hist = nlist_.history.data();
-      const double* mass = p_.mass.data();
-      const Vec3* vel = p_.v.data();
-      const Vec3* omega = p_.w.data();
+      const PairMotion* vm = vm_.data();
       for (std::size_t i = row_begin; i < row_end; ++i) {
         const PosRadius a = xr[i];
         const double ri = a.r;
-        const double mi = mass[i];
-        const Vec3 vi = vel[i];
-        const double wix = omega[i].x(), wiy = omega[i].y(), wiz = omega[i].z();
+        const PairMotion& mo_i = vm[i];
+        const double mi = mo_i.m;
+        const double vix = mo_i.vx, viy = mo_i.vy, viz = mo_i.vz;
+        const double wix = mo_i.wx, wiy = mo_i.wy, wiz = mo_i.wz;
         const std::int64_t k_end = off[i + 1];
         for (std::int64_t k = off[i]; k < k_end; ++k) {
           const auto j = static_cast<std::size_t>(nbr[k]);
@@ -389,19 +395,18 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
           B.dist2[c] = dist2;
           B.ri[c] = ri;
           B.rj[c] = rj;
+          const PairMotion& mo_j = vm[j];
           B.mi[c] = mi;
-          B.mj[c] = mass[j];
-          const Vec3 vr = vi - vel[j];
-          B.vx[c] = vr.x();
-          B.vy[c] = vr.y();
-          B.vz[c] = vr.z();
+          B.mj[c] = mo_j.m;
+          B.vx[c] = vix - mo_j.vx;  // v_i - v_j, component by component as Eigen forms it
+          B.vy[c] = viy - mo_j.vy;
+          B.vz[c] = viz - mo_j.vz;
           B.wix[c] = wix;
           B.wiy[c] = wiy;
           B.wiz[c] = wiz;
-          const Vec3& wj = omega[j];
-          B.wjx[c] = wj.x();
-          B.wjy[c] = wj.y();
-          B.wjz[c] = wj.z();
+          B.wjx[c] = mo_j.wx;
+          B.wjy[c] = mo_j.wy;
+          B.wjz[c] = mo_j.wz;
           B.sx[c] = h.shear.x();
           B.sy[c] = h.shear.y();
           B.sz[c] = h.shear.z();

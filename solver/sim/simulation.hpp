@@ -109,7 +109,19 @@ class Simulation {
   };
   std::vector<PosRadius> xr_;
   PosRadius packed(std::size_t i) const { return {p_.x[i].x(), p_.x[i].y(), p_.x[i].z(), p_.radius[i]}; }
-  void set_xr();
+  /// Velocity, mass and angular velocity packed per particle, one 64-byte line: what the pair walk reads of a
+  /// touching partner (three arrays and up to five cache lines before; the partner's loads were its largest cost).
+  /// Written with xr_.
+  struct alignas(64) PairMotion {
+    double vx, vy, vz, m, wx, wy, wz, unused;
+  };
+  std::vector<PairMotion> vm_;
+  PairMotion packed_motion(std::size_t i) const {
+    const Vec3& v = p_.v[i];
+    const Vec3& w = p_.w[i];
+    return {v.x(), v.y(), v.z(), p_.mass[i], w.x(), w.y(), w.z(), 0.0};
+  }
+  void set_xr();  ///< xr_ and vm_ from the particle arrays
   /// Walls within radius + skin of each particle at the last rebuild (CSR); only these are checked each step.
   std::vector<std::int32_t> wall_offsets_, wall_candidates_;
   std::vector<std::vector<std::int32_t>> wall_part_;  ///< per-thread parts of wall_candidates_ (kept storage)
