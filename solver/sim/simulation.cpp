@@ -275,13 +275,29 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
   double max_ov = 0.0;
   const double trigger = 0.25 * setup_.skin_m * setup_.skin_m;  // (skin/2)^2
   int need_rebuild = 0;
+  // Every per-particle phase (drift, walls, kick) takes the rows the pair walk gives each thread, so a thread
+  // mostly reads back lines it wrote itself: with the even split of `omp for` the walls and the drift of about a
+  // fifth of the particles ran on the other core than their pair rows (small.toml's speed case, 2 threads).
+  const bool rows_valid = nlist_.thread_rows.size() == static_cast<std::size_t>(nt) + 1 && nlist_.thread_rows[0] == 0 &&
+                          nlist_.thread_rows.back() == n;
+  auto rows_of = [&](std::size_t t, std::size_t& lo, std::size_t& hi) {
+    if (rows_valid) {
+      lo = nlist_.thread_rows[t];
+      hi = nlist_.thread_rows[t + 1];
+    } else {
+      lo = n * t / static_cast<std::size_t>(nt);
+      hi = n * (t + 1) / static_cast<std::size_t>(nt);
+    }
+  };
 #pragma omp parallel num_threads(nt) reduction(max : max_ov)
   {
     const int tid = omp_get_thread_num();
+    std::size_t own_lo, own_hi;
+    rows_of(static_cast<std::size_t>(tid), own_lo, own_hi);
     if (drift) {
       // The particles' forces are read here for the last time, so each is cleared for the pair loop too.
-#pragma omp for schedule(static) reduction(max : need_rebuild)
-      for (std::size_t i = 0; i < n; ++i) {
+      int moved_far = 0;
+      for (std::size_t i = own_lo; i < own_hi; ++i) {
         kick_half(i);
         double* x = p_.x[i].data();
         const double* v = p_.v[i].data();
@@ -296,9 +312,15 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
         p_.f[i] = Vec3::Zero();
         p_.t[i] = Vec3::Zero();
         const double ex = x[0] - xr[0], ey = x[1] - xr[1], ez = x[2] - xr[2];
-        if (!((ex * ex + ey * ey) + ez * ez <= trigger)) need_rebuild = 1;  // NaN also rebuilds
+        if (!((ex * ex + ey * ey) + ez * ez <= trigger)) moved_far = 1;  // NaN also rebuilds
       }
-    }  // the loop's barrier: all positions new, need_rebuild the same in every thread
+      if (moved_far) {
+#pragma omp atomic write
+        need_rebuild = 1;
+      }
+#pragma omp barrier
+#pragma omp flush
+    }  // all positions new, need_rebuild the same in every thread
     if (!need_rebuild) {
     // Thread 0 writes straight into the particle arrays; the others into private buffers summed below in a
     // fixed order, so the result does not depend on scheduling.
@@ -490,13 +512,9 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
       }
     };
     if (use_wall_batch) {
-      // The rows of this thread as `omp for schedule(static)` assigns them (so the per-thread wall sums are the
+      // The rows of this thread (the same as in the scalar branch below, so the per-thread wall sums are the
       // same); the wall contacts go through the batch kernel, gathered and added in particle and candidate order.
-      std::size_t q = n / static_cast<std::size_t>(nt), lo;
-      const std::size_t rem = n % static_cast<std::size_t>(nt), t_id = static_cast<std::size_t>(tid);
-      if (t_id < rem) lo = ++q * t_id;
-      else lo = q * t_id + rem;
-      const std::size_t hi = lo + q;
+      const std::size_t t_id = static_cast<std::size_t>(tid), lo = own_lo, hi = own_hi;
       contact::ContactBatch& B = thread_batch_[t_id];
       std::int32_t bi[contact::kBatch], bw[contact::kBatch];
       ContactHistory* bh[contact::kBatch];
@@ -571,8 +589,7 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
       if (kick)
         for (; kicked < hi; ++kicked) kick_half(kicked);
     } else {
-#pragma omp for schedule(static)
-      for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t i = own_lo; i < own_hi; ++i) {
         reduce_threads(i);
         if (wall_offsets_[i + 1] > wall_offsets_[i]) wall_forces_impl<R, C>(i, tid, p_.f[i], p_.t[i], max_ov);
         if (kick) kick_half(i);
