@@ -272,7 +272,7 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
     w[1] += t[1] * c;
     w[2] += t[2] * c;
   };
-  double max_ov = 0.0;
+  double max_ov = 0.0;  // largest overlap / radius of the step
   const double trigger = 0.25 * setup_.skin_m * setup_.skin_m;  // (skin/2)^2
   int need_rebuild = 0;
   // Every per-particle phase (drift, walls, kick) takes the rows the pair walk gives each thread, so a thread
@@ -289,8 +289,11 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
       hi = n * (t + 1) / static_cast<std::size_t>(nt);
     }
   };
-#pragma omp parallel num_threads(nt) reduction(max : max_ov)
-  {
+  // The body of one thread. With one thread it is called directly: even a one-thread parallel region costs about
+  // 2 us to enter and leave (libgomp, this machine), 3 % of a step of small.toml's speed case. The omp barrier, flush
+  // and atomic inside are then orphaned constructs of a team of one, as the standard allows.
+  auto per_thread = [&](double& max_ov) {
+
     const int tid = omp_get_thread_num();
     std::size_t own_lo, own_hi;
     rows_of(static_cast<std::size_t>(tid), own_lo, own_hi);
@@ -596,6 +599,12 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
       }
     }
     }  // !need_rebuild
+  };
+  if (nt == 1) {
+    per_thread(max_ov);
+  } else {
+#pragma omp parallel num_threads(nt) reduction(max : max_ov)
+    per_thread(max_ov);  // the thread's private copy of max_ov
   }
   if (need_rebuild) return false;
   for (std::size_t w = 0; w < wall_force_.size(); ++w) {
