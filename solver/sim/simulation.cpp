@@ -291,9 +291,10 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
   };
   // The body of one thread. With one thread it is called directly: even a one-thread parallel region costs about
   // 2 us to enter and leave (libgomp, this machine), 3 % of a step of small.toml's speed case. The omp barrier, flush
-  // and atomic inside are then orphaned constructs of a team of one, as the standard allows.
+  // and atomic inside are then orphaned constructs of a team of one, as the standard allows; not so inside another
+  // team's region (a caller's own OpenMP threads), where the barrier would bind to that team, so there the region
+  // is kept.
   auto per_thread = [&](double& max_ov) {
-
     const int tid = omp_get_thread_num();
     std::size_t own_lo, own_hi;
     rows_of(static_cast<std::size_t>(tid), own_lo, own_hi);
@@ -600,7 +601,7 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
     }
     }  // !need_rebuild
   };
-  if (nt == 1) {
+  if (nt == 1 && !omp_in_parallel()) {
     per_thread(max_ov);
   } else {
 #pragma omp parallel num_threads(nt) reduction(max : max_ov)
