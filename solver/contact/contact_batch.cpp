@@ -168,7 +168,7 @@ __attribute__((always_inline)) inline void batch_body(const PairConstants& pc, C
 
 // SSE2, AVX2 and AVX-512 copies of the kernel, the widest the CPU has chosen at run time. None contracts a multiply
 // and an add (-ffp-contract=off for this file; AVX2 is compiled without FMA anyway), so all round alike. AVX-512
-// (8 lanes) measured 10-15 % faster per step than AVX2 on the settled 3k and 10k beds (bench/bench_isa.cpp).
+// (8 lanes) took 6-15 % less time per step than AVX2 on settled 3k and 10k beds, 1 thread (bench/bench_isa.cpp).
 using BatchFn = void (*)(const PairConstants&, ContactBatch&, std::size_t, double, bool);
 template <bool Roll, CohesionModel Coh, bool Wall>
 void batch_sse2(const PairConstants& pc, ContactBatch& b, std::size_t count, double dt, bool reduce) {

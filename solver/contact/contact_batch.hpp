@@ -1,9 +1,9 @@
 #pragma once
 /// The particle-particle contact law of contact_law.hpp for a batch of contacts in structure-of-arrays form,
 /// written so that the compiler vectorises it across contacts (SSE2 everywhere; AVX2 or AVX-512 where the CPU has
-/// it, chosen at run time). Every lane performs exactly the IEEE operations of evaluate_contact, in the same order (Eigen's
-/// 3-vector dot products are (x x' + y y') + z z', its cross products the textbook formula; no FMA), so the results
-/// are bit-identical to the scalar law. Covered: rolling none or EPSD2 with the rotation memory, cohesion none,
+/// it, chosen at run time). Every lane performs exactly the IEEE operations of evaluate_contact, in the same order
+/// (Eigen's 3-vector dot products are (x x' + y y') + z z', its cross products the textbook formula; no FMA), so the
+/// results are bit-identical to the scalar law. Covered: rolling none or EPSD2 with the rotation memory, cohesion none,
 /// SJKR or SJKR2, no capillary bridges; particle pairs and particle-wall contacts; compute_forces uses the scalar
 /// law for everything else.
 #include <cstddef>

@@ -118,7 +118,8 @@ void check_family(BatchIsa isa, bool wall, bool reduce) {
       const Expected e = scalar<R, C>(pc, lanes[c], wall, dt, reduce);
       INFO("isa " << contact::to_string(isa) << ", wall " << wall << ", reduce " << reduce << ", lane " << c << " of "
                   << count);
-      const double got[] = {b.fx[c], b.fy[c], b.fz[c], b.tix[c], b.tiy[c], b.tiz[c], b.sx[c], b.sy[c], b.sz[c], b.ov[c]};
+      const double got[] = {b.fx[c],  b.fy[c],  b.fz[c], b.tix[c], b.tiy[c],
+                            b.tiz[c], b.sx[c], b.sy[c], b.sz[c],  b.ov[c]};
       const double want[] = {e.res.force_i.x(), e.res.force_i.y(), e.res.force_i.z(), e.res.torque_i.x(),
                              e.res.torque_i.y(), e.res.torque_i.z(), e.h.shear.x(), e.h.shear.y(), e.h.shear.z(), e.ov};
       for (int q = 0; q < 10; ++q) {
@@ -167,7 +168,8 @@ TEST_CASE("batch kernel equals the scalar contact law bit for bit under every in
   CHECK(tested >= 1);
 }
 
-TEST_CASE("forcing an instruction set the CPU lacks is refused, and the automatic choice is the widest", "[contact][batch]") {
+TEST_CASE("forcing an instruction set the CPU lacks is refused, and the automatic choice is the widest",
+          "[contact][batch]") {
   contact::force_batch_isa(std::nullopt);
   const BatchIsa automatic = contact::batch_isa();
   CHECK(contact::batch_isa_supported(automatic));
