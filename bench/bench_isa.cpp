@@ -12,17 +12,9 @@
 #include <vector>
 
 #include "contact/contact_batch.hpp"
-#include "run/settled_bed.hpp"
+#include "bench_common.hpp"
 
-namespace {
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-}  // namespace
+using dd::bench::median;
 
 int main(int argc, char** argv) {
   long count = 10000, threads = 1, rounds = 20;
@@ -44,17 +36,8 @@ int main(int argc, char** argv) {
   for (BatchIsa isa : {BatchIsa::kSse2, BatchIsa::kAvx2, BatchIsa::kAvx512})
     if (dd::contact::batch_isa_supported(isa)) isas.push_back(isa);
 
-  // The packing of bench_solver: a jittered FCC lattice of cohesive spheres settled under gravity, then damped.
-  dd::bed::BedSpec b;
-  b.count = count;
-  b.r_min = 0.0024;
-  b.r_max = 0.003;
-  b.spacing_factor = 2.02;
-  b.fcc = true;
-  b.nx = b.ny = std::max(6, static_cast<int>(std::ceil(std::sqrt(count / 30.0))) + 1);
-  auto bed = dd::bed::make_bed(b);
-  bed.run_steps(static_cast<std::int64_t>(0.06 / bed.dt_s()));
-  dd::bed::settle_bed(bed, 0.02, 0.0, 500);
+  // The packing of bench_solver at its default settling time.
+  const dd::Simulation bed = dd::bench::settled_bench_bed(count, 0.06);
   dd::SimulationSetup st = bed.setup();
   st.threads = static_cast<int>(threads);
   std::vector<dd::Simulation> sims;

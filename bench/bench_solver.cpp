@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "run/settled_bed.hpp"
+#include "bench_common.hpp"
 
 namespace {
 
@@ -26,12 +26,6 @@ std::vector<long> parse_list(const char* s) {
   std::string t;
   while (std::getline(ss, t, ',')) v.push_back(std::atol(t.c_str()));
   return v;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 }  // namespace
@@ -66,17 +60,7 @@ int main(int argc, char** argv) {
   std::printf("%10s %8s %14s %14s %14s %10s %12s\n", "particles", "threads", "median p-st/s", "min", "max", "nbr pairs",
               "efficiency");
   for (long n : counts) {
-    dd::bed::BedSpec b;
-    b.count = n;
-    b.r_min = 0.0024;
-    b.r_max = 0.003;
-    b.spacing_factor = 2.02;
-    b.fcc = true;
-    b.nx = b.ny = std::max(6, static_cast<int>(std::ceil(std::sqrt(n / 30.0))) + 1);  // about 30 layers
-    b.threads = 1;  // settling on one thread: 2 threads suffer most when other jobs share the cores
-    auto sim = dd::bed::make_bed(b);
-    sim.run_steps(static_cast<std::int64_t>(settle_s / sim.dt_s()));  // the lattice falls and closes its gaps
-    dd::bed::settle_bed(sim, settle_s / 3, 0.0, 500);                 // velocities zeroed every 5 ms
+    auto sim = dd::bench::settled_bench_bed(n, settle_s);
     const std::size_t pairs = sim.pair_count();
     double one_thread = 0;
     for (long t : threads) {
@@ -92,7 +76,7 @@ int main(int argc, char** argv) {
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         rates.push_back(static_cast<double>(n) * steps / wall);
       }
-      const double med = median(rates);
+      const double med = dd::bench::median(rates);
       if (t == 1) one_thread = med;
       const double eff = one_thread > 0 ? med / (one_thread * t) : 0.0;
       std::printf("%10ld %8ld %14.4g %14.4g %14.4g %10zu %12s\n", n, t, med,
