@@ -323,8 +323,7 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
         need_rebuild = 1;
       }
 #pragma omp barrier
-#pragma omp flush
-    }  // all positions new, need_rebuild the same in every thread
+    }  // after the barrier (which flushes): all positions new, need_rebuild the same in every thread
     if (!need_rebuild) {
     // Thread 0 writes straight into the particle arrays; the others into private buffers summed below in a
     // fixed order, so the result does not depend on scheduling.
