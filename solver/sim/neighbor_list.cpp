@@ -240,10 +240,14 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
       // One pass: each thread lists its contiguous block of rows into private arrays (with the carried-over
       // history), which are then concatenated in row order (the same list as counting first and filling second).
       // The same pass sums the rows' costs for the thread split (below) and notes each row's highest partner.
-      auto& nb = part_nb[t];
-      auto& hs = part_h[t];
-      auto& bs = part_b[t];
-      auto& ls = part_l[t];
+      // Filled as locals (their storage taken from the scratch and handed back before the barrier): the vector
+      // headers of part_*[0] and part_*[1] share a cache line, and each push_back stores its end pointer, so
+      // filling them in place made the two cores fight over that line (the rebuild took as long on 2 threads as on
+      // 1 in medium10k's speed case).
+      std::vector<std::int32_t> nb = std::move(part_nb[t]);
+      std::vector<contact::ContactHistory> hs = std::move(part_h[t]);
+      std::vector<unsigned char> bs = std::move(part_b[t]);
+      std::vector<unsigned char> ls = std::move(part_l[t]);
       nb.clear();
       hs.clear();
       bs.clear();
@@ -281,6 +285,10 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
         row_ext[i] = ext;
       }
       t_sum[t] = run;
+      part_nb[t] = std::move(nb);
+      part_h[t] = std::move(hs);
+      part_b[t] = std::move(bs);
+      part_l[t] = std::move(ls);
 #pragma omp barrier
 #pragma omp single
       {
@@ -308,10 +316,10 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
       }  // the concatenation, each thread its block
       const std::int64_t base = part_base[t];
       for (std::size_t i = lo; i < hi; ++i) nl.offsets[i + 1] += base;
-      std::copy(nb.begin(), nb.end(), nl.neighbors.begin() + base);
-      std::copy(hs.begin(), hs.end(), nl.history.begin() + base);
-      std::copy(ls.begin(), ls.end(), nl.live.begin() + base);
-      if (bridges) std::copy(bs.begin(), bs.end(), nl.bridge.begin() + base);
+      std::copy(part_nb[t].begin(), part_nb[t].end(), nl.neighbors.begin() + base);
+      std::copy(part_h[t].begin(), part_h[t].end(), nl.history.begin() + base);
+      std::copy(part_l[t].begin(), part_l[t].end(), nl.live.begin() + base);
+      if (bridges) std::copy(part_b[t].begin(), part_b[t].end(), nl.bridge.begin() + base);
     }
   }
   if (lost < n) {

@@ -109,7 +109,9 @@ void Simulation::build_wall_candidates(bool set_ref) {
     const auto t = static_cast<std::size_t>(omp_get_thread_num());
     const auto team = static_cast<std::size_t>(omp_get_num_threads());
     const std::size_t lo = n * t / team, hi = n * (t + 1) / team;
-    std::vector<std::int32_t>& cand = part[t];
+    // A local, handed back before the barrier: filling part[t] in place shares its header's cache line with the
+    // other thread's (see rebuild_neighbor_list).
+    std::vector<std::int32_t> cand = std::move(part[t]);
     cand.clear();
     for (std::size_t i = lo; i < hi; ++i) {
       if (set_ref) {
@@ -134,6 +136,7 @@ void Simulation::build_wall_candidates(bool set_ref) {
       }
     }
     block_base[t + 1] = cand.size();
+    part[t] = std::move(cand);
 #pragma omp barrier
 #pragma omp single
     {
@@ -142,7 +145,7 @@ void Simulation::build_wall_candidates(bool set_ref) {
     }  // the concatenation, each thread its block
     const auto base = static_cast<std::int32_t>(block_base[t]);
     for (std::size_t i = lo; i < hi; ++i) wall_offsets_[i + 1] += base;
-    std::copy(cand.begin(), cand.end(), wall_candidates_.begin() + base);
+    std::copy(part[t].begin(), part[t].end(), wall_candidates_.begin() + base);
   }
 }
 
