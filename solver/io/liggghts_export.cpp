@@ -12,6 +12,7 @@
 #include "geometry/apparatus.hpp"
 #include "run/setup.hpp"
 #include "sim/insertion.hpp"
+#include "sim/simulation.hpp"
 
 namespace dd::io {
 namespace {
@@ -146,7 +147,7 @@ LiggghtsDeckInput liggghts_deck_input(const CaseConfig& c, const LiggghtsExportO
     std::snprintf(label, sizeof label, "t_after_opening=%.4g", t);
     in.snapshot_labels.push_back(label);
   }
-  in.skin_m = 0.3 * min_radius(c.particles);  // as dd::Simulation chooses it
+  in.skin_m = default_verlet_skin_m(min_radius(c.particles));  // as dd::Simulation chooses it
   return in;
 }
 

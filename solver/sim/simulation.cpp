@@ -44,7 +44,7 @@ void Simulation::init() {
     r_min = std::min(r_min, r);
   }
   if (p_.size() == 0) r_min = max_radius_ = 1e-3;
-  if (setup_.skin_m <= 0) setup_.skin_m = 0.5 * r_min;
+  if (setup_.skin_m <= 0) setup_.skin_m = default_verlet_skin_m(r_min);
   for (const auto& w : setup_.walls)
     if (w.material < 0 || w.material >= static_cast<int>(setup_.wall_materials.size()))
       throw ConfigError("wall '" + w.name + "' names wall material " + std::to_string(w.material) +

@@ -14,6 +14,10 @@
 
 namespace dd {
 
+/// The Verlet skin a Simulation takes when SimulationSetup::skin_m is 0 (and the LIGGGHTS export writes, so both
+/// solvers list the same pairs and rebuild on the same criterion).
+inline double default_verlet_skin_m(double min_radius_m) { return 0.5 * min_radius_m; }
+
 struct SimulationSetup {
   contact::PairConstants particle_pair;               ///< particle-particle
   std::vector<contact::PairConstants> wall_materials; ///< particle-wall, indexed by RectWall::material
@@ -24,7 +28,7 @@ struct SimulationSetup {
   contact::CapillaryConstants capillary;
   Vec3 gravity = Vec3(0, 0, -9.81);  ///< m/s^2
   double dt_s = 1e-6;
-  double skin_m = 0.0;               ///< Verlet skin; 0: 0.5 x smallest radius
+  double skin_m = 0.0;               ///< Verlet skin; 0: default_verlet_skin_m(smallest radius)
   DomainBox domain;
   std::vector<RectWall> walls;
   int threads = 1;

@@ -9,6 +9,8 @@
 #include "core/errors.hpp"
 #include "io/liggghts_export.hpp"
 #include "io/liggghts_import.hpp"
+#include "sim/insertion.hpp"
+#include "sim/simulation.hpp"
 
 namespace fs = std::filesystem;
 
@@ -77,6 +79,23 @@ TEST_CASE("export writes a deck with the case's models, per-pair coefficients an
   dt.precision(17);
   dt << "timestep " << res.dt_s << "\n";
   CHECK(count(deck, dt.str()) == 1);
+  // The Verlet skin as our solver chooses it: a Simulation of the case's smallest particle with no skin set (the
+  // export wrote 0.3 R_min for a while after our solver had moved to 0.5 R_min).
+  {
+    dd::Particles smallest;
+    smallest.add(0, dd::Vec3::Zero(), dd::min_radius(c.particles), c.particles.density_kg_m3);
+    dd::SimulationSetup setup;
+    setup.domain.lo = dd::Vec3::Constant(-1.0);
+    setup.domain.hi = dd::Vec3::Constant(1.0);
+    setup.wall_materials = {setup.particle_pair};
+    const dd::Simulation sim(setup, smallest);
+    const double skin_m = dd::io::liggghts_deck_input(c, {}).skin_m;
+    CHECK(skin_m == sim.setup().skin_m);
+    std::ostringstream line;
+    line.precision(8);
+    line << "neighbor " << skin_m << " bin\n";
+    CHECK(count(deck, line.str()) == 1);
+  }
   // STL: two triangles per rectangle (6 upper, 1 flap, 5 lower).
   CHECK(count(slurp(dir / "upper_box.stl"), "facet normal") == 12);
   CHECK(count(slurp(dir / "flaps.stl"), "facet normal") == 2);
