@@ -101,7 +101,7 @@ std::vector<KeySpec> build() {
       opt("fill.particle_count", KeyKind::kInt, "0", 0, 5e7, "number of particles; 0 = from fill height"),
       opt("fill.packing_fraction", KeyKind::kDouble, "0.55", 0.2, 0.74, "settled solid fraction used to size the count"),
       opt("fill.settle_ke_per_mass_j_kg", KeyKind::kDouble, "1e-5", 0, 1e3,
-          "settled when kinetic energy per mass falls below this, J/kg", true),
+          "settled when kinetic energy per mass falls below this, J/kg; 0: never, the flaps open at settle_max_time_s"),
       opt("fill.settle_min_time_s", KeyKind::kDouble, "0.1", 0, 100, "shortest settling time, s"),
       opt("fill.settle_max_time_s", KeyKind::kDouble, "1.0", 0, 1000,
           "longest settling time, s; the flaps open then even if not settled (recorded)", true),

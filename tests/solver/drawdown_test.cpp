@@ -7,8 +7,10 @@
 #include <set>
 #include <sys/wait.h>
 
+#include "case/case_file.hpp"
 #include "core/errors.hpp"
 #include "io/h5.hpp"
+#include "run/drawdown_run.hpp"
 
 using namespace dd;
 namespace fs = std::filesystem;
@@ -171,4 +173,34 @@ TEST_CASE("run-time guard: an overlap above the limit stops the run with the phy
   auto s = h5::open_group(f, "summary");
   CHECK(h5::read_attr_string(s, "status") == "unstable");
   CHECK_THAT(h5::read_attr_string(s, "message"), Catch::Contains("guards.max_overlap_fraction"));
+}
+
+TEST_CASE("a settling threshold of 0 opens a saved packing at settle_max_time_s, a positive one at once",
+          "[drawdown]") {
+  // A saved packing starts at rest, so any positive threshold holds at the first check: the speed comparison
+  // with LIGGGHTS (whose deck opens at a fixed time) needs 0 to run the closed phase in both solvers.
+  const fs::path dir = fs::path(DD_BINARY_DIR) / "tests" / "solver" / "drawdown_packing";
+  fs::create_directories(dir);
+  const std::string packing = (dir / "packing.h5").string();
+  RunOptions save;
+  save.save_packing_path = packing;
+  run_drawdown(load_case(kCase, {"fill.settle_min_time_s=0", "fill.settle_max_time_s=0.002", "time.flow_time_s=0.0005"}),
+               save);
+  const double settle_max_s = 0.003, flow_s = 0.0005;
+  auto run_from_packing = [&](const std::string& threshold) {
+    return run_drawdown(load_case(kCase, {"fill.packing_file=\"" + packing + "\"",
+                                          "fill.settle_ke_per_mass_j_kg=" + threshold, "fill.settle_min_time_s=0",
+                                          "fill.settle_max_time_s=0.003", "time.flow_time_s=0.0005",
+                                          "guards.check_interval_steps=1"}),
+                        {});
+  };
+  const RunResult fixed = run_from_packing("0");
+  CHECK_FALSE(fixed.settled);
+  CHECK(fixed.flap_open_time_s >= settle_max_s);
+  CHECK(fixed.flap_open_time_s < settle_max_s + 1.5 * fixed.dt_s);
+  CHECK(fixed.steps >= std::llround((settle_max_s + flow_s) / fixed.dt_s));
+  const RunResult calm = run_from_packing("1e-12");
+  CHECK(calm.settled);
+  CHECK(calm.flap_open_time_s == 0.0);
+  CHECK(calm.steps < std::llround((settle_max_s + flow_s) / calm.dt_s) / 2);
 }
