@@ -184,8 +184,8 @@ TEST_CASE("a settling threshold of 0 opens a saved packing at settle_max_time_s,
   const std::string packing = (dir / "packing.h5").string();
   RunOptions save;
   save.save_packing_path = packing;
-  run_drawdown(load_case(kCase, {"fill.settle_min_time_s=0", "fill.settle_max_time_s=0.002", "time.flow_time_s=0.0005"}),
-               save);
+  run_drawdown(
+      load_case(kCase, {"fill.settle_min_time_s=0", "fill.settle_max_time_s=0.002", "time.flow_time_s=0.0005"}), save);
   const double settle_max_s = 0.003, flow_s = 0.0005;
   auto run_from_packing = [&](const std::string& threshold) {
     return run_drawdown(load_case(kCase, {"fill.packing_file=\"" + packing + "\"",
