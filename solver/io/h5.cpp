@@ -92,6 +92,23 @@ bool exists(hid_t parent, const std::string& path) {
 
 bool has_attr(hid_t obj, const std::string& name) { return H5Aexists(obj, name.c_str()) > 0; }
 
+H5T_class_t attr_class(hid_t obj, const std::string& name) {
+  if (!has_attr(obj, name)) return H5T_NO_CLASS;
+  Handle a(H5Aopen(obj, name.c_str(), H5P_DEFAULT));
+  Handle type(a.get() < 0 ? -1 : H5Aget_type(a));
+  return type.get() < 0 ? H5T_NO_CLASS : H5Tget_class(type);
+}
+
+std::vector<std::string> list_group(hid_t group) {
+  std::vector<std::string> names;
+  const auto collect = [](hid_t, const char* name, const H5L_info_t*, void* out) -> herr_t {
+    static_cast<std::vector<std::string>*>(out)->push_back(name);
+    return 0;
+  };
+  check(H5Literate(group, H5_INDEX_NAME, H5_ITER_INC, nullptr, collect, &names), "list group");
+  return names;
+}
+
 void write_attr(hid_t obj, const std::string& name, double value) {
   Handle space(checked(H5Screate(H5S_SCALAR), "dataspace"));
   Handle a(checked(H5Acreate2(obj, name.c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT), "attribute " + name));
@@ -143,10 +160,15 @@ std::string read_attr_string(hid_t obj, const std::string& name) {
     H5free_memory(p);
     return s;
   }
+  // Read into a NUL-terminated type one byte longer: HDF5 then strips NUL or space padding without cutting off
+  // the last character of a string that fills its width (h5py writes those NUL-padded).
   const std::size_t n = H5Tget_size(type);
-  std::string s(n, '\0');
-  check(H5Aread(a, type, s.data()), "read attribute " + name);
-  while (!s.empty() && s.back() == '\0') s.pop_back();
+  Handle mem(checked(H5Tcopy(H5T_C_S1), "string type"));
+  H5Tset_size(mem, n + 1);
+  H5Tset_cset(mem, H5Tget_cset(type));  // HDF5 does not convert between ASCII and UTF-8
+  std::string s(n + 1, '\0');
+  check(H5Aread(a, mem, s.data()), "read attribute " + name);
+  if (const auto end = s.find('\0'); end != std::string::npos) s.resize(end);
   return s;
 }
 
@@ -161,6 +183,16 @@ void write_dataset(hid_t parent, const std::string& name, const std::vector<Vec3
   for (std::size_t i = 0; i < v.size(); ++i)
     for (int k = 0; k < 3; ++k) flat[3 * i + k] = v[i][k];
   write_raw(parent, name, H5T_NATIVE_DOUBLE, flat.data(), v.size(), 3);
+}
+
+std::vector<hsize_t> dataset_dims(hid_t parent, const std::string& name) {
+  Handle set(checked(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), "open dataset " + name));
+  Handle space(checked(H5Dget_space(set), "dataspace of " + name));
+  const int rank = H5Sget_simple_extent_ndims(space);
+  if (rank < 0) throw IoError("HDF5: rank of dataset " + name + " failed");
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  if (rank > 0) check(H5Sget_simple_extent_dims(space, dims.data(), nullptr), "extent of " + name);
+  return dims;
 }
 
 std::vector<double> read_doubles(hid_t parent, const std::string& name) {

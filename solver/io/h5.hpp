@@ -36,12 +36,17 @@ Handle open_group(hid_t parent, const std::string& name);
 bool exists(hid_t parent, const std::string& path);
 /// Whether an object carries the named attribute.
 bool has_attr(hid_t obj, const std::string& name);
+/// Type class of an attribute (H5T_STRING, H5T_FLOAT, ...); H5T_NO_CLASS if it cannot be opened.
+H5T_class_t attr_class(hid_t obj, const std::string& name);
+/// Names of a group's members, in name order.
+std::vector<std::string> list_group(hid_t group);
 
 void write_attr(hid_t obj, const std::string& name, double value);
 void write_attr(hid_t obj, const std::string& name, std::int64_t value);
 void write_attr(hid_t obj, const std::string& name, const std::string& value);
 double read_attr_double(hid_t obj, const std::string& name);
 std::int64_t read_attr_int(hid_t obj, const std::string& name);
+/// Variable- or fixed-length, ASCII or UTF-8; fixed-length padding (NUL or space) is dropped.
 std::string read_attr_string(hid_t obj, const std::string& name);
 
 void write_dataset(hid_t parent, const std::string& name, const std::vector<double>& v);
@@ -49,6 +54,8 @@ void write_dataset(hid_t parent, const std::string& name, const std::vector<std:
 /// An N x 3 dataset.
 void write_dataset(hid_t parent, const std::string& name, const std::vector<Vec3>& v);
 
+/// Extent of a dataset, one entry per dimension (lets callers check a shape before reading).
+std::vector<hsize_t> dataset_dims(hid_t parent, const std::string& name);
 std::vector<double> read_doubles(hid_t parent, const std::string& name);
 std::vector<std::int64_t> read_ints(hid_t parent, const std::string& name);
 std::vector<Vec3> read_vec3(hid_t parent, const std::string& name);

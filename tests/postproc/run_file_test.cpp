@@ -1,6 +1,9 @@
 #include <catch2/catch.hpp>
+#include <hdf5.h>
 
+#include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 
 #include "postproc/batch/measure.hpp"
@@ -10,6 +13,7 @@
 #include "postproc/particles/synthetic_heap.hpp"
 #include "test_helpers.hpp"
 #include "case/case_file.hpp"
+#include "io/h5.hpp"
 #include "io/run_file.hpp"
 
 using namespace dd::postproc;
@@ -111,4 +115,129 @@ TEST_CASE("a run file written by the solver reads back: geometry, final snapshot
   REQUIRE(back.mass_loss_kg);
   CHECK(*back.mass_loss_kg == 0.5);
   CHECK(read_run_file(dir + "/run.h5", "settled").snapshot_name == "s000");
+}
+
+namespace {
+
+namespace h5 = dd::h5;
+
+/// A copy of a good run file with one thing changed through the HDF5 API (file opened read-write).
+std::string broken_copy(const std::string& good, const std::string& name, const std::function<void(hid_t)>& edit) {
+  const std::string path = std::filesystem::path(good).parent_path().string() + "/" + name;
+  std::filesystem::copy_file(good, path, std::filesystem::copy_options::overwrite_existing);
+  const h5::Handle f(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT));
+  REQUIRE(f.get() >= 0);
+  edit(f);
+  return path;
+}
+
+/// Replaces a string attribute by a fixed-length one of `width` bytes (other tools, e.g. h5py, write these).
+void fixed_string_attr(hid_t obj, const char* name, const std::string& v, std::size_t width, H5T_str_t pad,
+                       H5T_cset_t cset) {
+  if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
+  const h5::Handle type(H5Tcopy(H5T_C_S1));
+  H5Tset_size(type, width);
+  H5Tset_strpad(type, pad);
+  H5Tset_cset(type, cset);
+  const h5::Handle space(H5Screate(H5S_SCALAR));
+  const h5::Handle a(H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT));
+  std::string bytes(width, pad == H5T_STR_SPACEPAD ? ' ' : '\0');
+  bytes.replace(0, v.size(), v);
+  REQUIRE(H5Awrite(a, type, bytes.data()) >= 0);
+}
+
+}  // namespace
+
+TEST_CASE("run file strings: variable- or fixed-length, any padding, ASCII or UTF-8", "[postproc][runfile]") {
+  const std::string dir = test::fresh_dir("run_strings");
+  SyntheticScene sc;
+  const Particles heap = synthetic_heap(sc, 0.004, 1);
+  write_run_file(dir + "/good.h5", sc.geometry, {{"settled", 0.5, heap}, {"end", 1.0, heap}}, 1.0, "flow");
+  const std::string path = broken_copy(dir + "/good.h5", "fixed.h5", [](hid_t f) {
+    const h5::Handle snaps = h5::open_group(f, "snapshots");
+    fixed_string_attr(snaps, "final", "s001", 4, H5T_STR_NULLPAD, H5T_CSET_ASCII);  // fills its width
+    fixed_string_attr(h5::open_group(snaps, "s000"), "label", "settled", 10, H5T_STR_SPACEPAD, H5T_CSET_UTF8);
+    fixed_string_attr(h5::open_group(snaps, "s001"), "label", "end", 3, H5T_STR_NULLPAD, H5T_CSET_UTF8);
+    fixed_string_attr(h5::open_group(f, "summary"), "flow_state", "arching", 8, H5T_STR_NULLTERM, H5T_CSET_ASCII);
+  });
+  const RunSnapshot s = read_run_file(path);
+  CHECK(s.snapshot_name == "s001");
+  CHECK(s.snapshot_label == "end");
+  CHECK(s.flow_state == "arching");
+  CHECK(read_run_file(path, "settled").snapshot_name == "s000");
+  using Names = std::vector<std::pair<std::string, std::string>>;
+  CHECK(list_snapshots(path) == Names{{"s000", "settled"}, {"s001", "end"}});
+  CHECK(list_snapshots(dir + "/good.h5") == Names{{"s000", "settled"}, {"s001", "end"}});
+}
+
+TEST_CASE("run file layout errors: InputError naming the file and the missing or bad object", "[postproc][runfile]") {
+  const std::string dir = test::fresh_dir("run_layout");
+  SyntheticScene sc;
+  const Particles heap = synthetic_heap(sc, 0.004, 1);
+  const std::string good = dir + "/good.h5";
+  write_run_file(good, sc.geometry, {{"end", 1.0, heap}}, 1.0, "flow");
+  const auto s000 = [](hid_t f) { return h5::open_group(f, "snapshots/s000"); };
+  const auto expect = [&](const std::string& name, const std::function<void(hid_t)>& edit, const std::string& msg) {
+    const std::string path = broken_copy(good, name, edit);
+    CHECK_THROWS_AS(read_run_file(path), InputError);
+    CHECK_THROWS_WITH(read_run_file(path), Catch::Contains(name + ": " + msg));
+  };
+  expect("no_geometry.h5", [](hid_t f) { H5Ldelete(f, "geometry", H5P_DEFAULT); }, "missing group /geometry");
+  expect("no_slot.h5", [](hid_t f) { H5Adelete(h5::open_group(f, "geometry"), "slot_width_m"); },
+         "missing attribute /geometry slot_width_m");
+  expect("text_width.h5",
+         [](hid_t f) {
+           const h5::Handle g = h5::open_group(f, "geometry");
+           H5Adelete(g, "upper_width_m");
+           h5::write_attr(g, "upper_width_m", std::string("wide"));
+         },
+         "attribute /geometry upper_width_m is not a number");
+  expect("no_snapshots.h5", [](hid_t f) { H5Ldelete(f, "snapshots", H5P_DEFAULT); }, "missing group /snapshots");
+  expect("no_final.h5", [](hid_t f) { H5Adelete(h5::open_group(f, "snapshots"), "final"); },
+         "missing attribute /snapshots final");
+  expect("number_final.h5",
+         [](hid_t f) {
+           const h5::Handle g = h5::open_group(f, "snapshots");
+           H5Adelete(g, "final");
+           h5::write_attr(g, "final", 3.0);
+         },
+         "attribute /snapshots final is not a string");
+  expect("bad_final.h5",
+         [](hid_t f) {
+           const h5::Handle g = h5::open_group(f, "snapshots");
+           H5Adelete(g, "final");
+           h5::write_attr(g, "final", std::string("s009"));
+         },
+         "snapshot /snapshots/s009 does not exist");
+  expect("no_radius.h5", [&](hid_t f) { H5Ldelete(s000(f), "radius_m", H5P_DEFAULT); }, "missing dataset radius_m");
+  expect("radius_n_by_1.h5",
+         [&](hid_t f) {  // a column, not a vector: rejected although dd::h5::read_doubles would take it
+           const h5::Handle g = s000(f);
+           H5Ldelete(g, "radius_m", H5P_DEFAULT);
+           const hsize_t dims[2] = {heap.size(), 1};
+           const h5::Handle space(H5Screate_simple(2, dims, nullptr));
+           const h5::Handle d(H5Dcreate2(g, "radius_m", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT,
+                                         H5P_DEFAULT));
+           REQUIRE(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, heap.radius_m.data()) >= 0);
+         },
+         "dataset radius_m has the wrong shape");
+  expect("flat_position.h5",
+         [&](hid_t f) {
+           H5Ldelete(s000(f), "position_m", H5P_DEFAULT);
+           h5::write_dataset(s000(f), "position_m", std::vector<double>(3 * heap.size()));
+         },
+         "dataset position_m has the wrong shape");
+  expect("position_group.h5",
+         [&](hid_t f) {
+           H5Ldelete(s000(f), "position_m", H5P_DEFAULT);
+           h5::create_group(s000(f), "position_m");
+         },
+         "dataset position_m has the wrong shape");
+  expect("short_radius.h5",
+         [&](hid_t f) {
+           H5Ldelete(s000(f), "radius_m", H5P_DEFAULT);
+           h5::write_dataset(s000(f), "radius_m", std::vector<double>(heap.size() - 1, 0.004));
+         },
+         "/snapshots/s000: position_m and radius_m hold different particle counts");
+  CHECK_THROWS_WITH(read_run_file(good, "nope"), Catch::Contains("good.h5: no snapshot named or labelled 'nope'"));
 }
