@@ -451,6 +451,7 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
       x.sigma_confirm = sigma_for(static_cast<double>(cfg.confirm_seeds.size()));
       x.sigma_noise_mean = sigma_for(static_cast<double>(n));
       x.rep_scatter = s_meas;
+      x.rep_var_of_mean = reps > 0 ? s_meas * s_meas / reps : 0.0;
       x.rep_scatter_pooled = reps > 0;
       d.noise_mean.push_back(m);
       d.noise_std.push_back(sd);
@@ -536,7 +537,8 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
         const size_t i = f.test[j];
         const double p = confirmed ? f.confirmed[j] : f.fit.predicted[i];
         if (!std::isfinite(p)) continue;
-        const double r = (p - d.data[i].measured) / (confirmed ? d.data[i].sigma_confirm : d.data[i].sigma);
+        const double sg = confirmed ? f.confirmed_sigma[j] : d.data[i].sigma;
+        const double r = (p - d.data[i].measured) / sg;
         s += r * r;
         ++n;
       }
@@ -554,6 +556,8 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
   // surface. A hidden effect pulls the base optimum away from the truth, and the delta depends on where it is
   // measured, so round 2 measures it again at the extended model's round-1 optimum (when that moved) and refits.
   std::vector<std::vector<std::vector<double>>> cand_x(cfg.candidates.size());
+  std::vector<Predict> cand_pred(cfg.candidates.size());  // the accepted round's extended surrogate
+  std::vector<std::vector<double>> cand_lo(cfg.candidates.size()), cand_hi(cfg.candidates.size());
   auto moved = [&](const std::vector<double>& a, const std::vector<double>& b) {
     for (size_t k = 0; k < nk; ++k)
       if (std::abs(a[k] - b[k]) > 0.05 * (hi[k] - lo[k])) return true;
@@ -679,6 +683,9 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
       if (round == 0 || trial.heldout_error < cr.heldout_error) {
         cr = trial;
         cand_x[c] = xs;
+        cand_pred[c] = ext;
+        cand_lo[c] = elo;
+        cand_hi[c] = ehi;
       }
       const std::vector<double> next(fx.second.begin(), fx.second.begin() + static_cast<long>(nk));
       if (round == 0 && !moved(next, centre)) break;
@@ -689,50 +696,109 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
     d.candidates.push_back(cr);
   }
 
-  // 5. Confirmation of the best-ranked candidate and the base model: real runs at each fold's fitted point on
-  // its held-out opening.
-  int best = -1;
-  for (size_t c = 0; c < d.candidates.size(); ++c)
-    if (best < 0 || d.candidates[c].penalised_error < d.candidates[static_cast<size_t>(best)].penalised_error)
-      best = static_cast<int>(c);
-  d.best_candidate = best;
+  // 5. Confirmation of the best-ranked candidates (`confirm_top`) and the base model: real runs at each fold's fitted
+  // point on its held-out opening.
+  std::vector<size_t> ranked(d.candidates.size());
+  for (size_t c = 0; c < ranked.size(); ++c) ranked[c] = c;
+  std::stable_sort(ranked.begin(), ranked.end(), [&](size_t x, size_t y) {
+    return d.candidates[x].penalised_error < d.candidates[y].penalised_error;
+  });
+  ranked.resize(std::min(ranked.size(), static_cast<size_t>(cfg.confirm_top)));
+  const size_t n_conf = cfg.confirm_seeds.size();
   {
+    // Order of the runs: base and the first-ranked candidate interleaved per fold and seed, then the others.
     std::vector<Assignment> cp;
-    CandidateResult& cr = d.candidates[static_cast<size_t>(best)];
+    auto cand_point = [&](size_t c, size_t f, double slot, int s) {
+      return point(cand_x[c][f], slot, s, &d.candidates[c].candidate, round4(cand_x[c][f][nk]));
+    };
     for (size_t f = 0; f < d.base_folds.size(); ++f) {
       const double slot = d.openings_m[d.base_folds[f].held_out];
       for (int s : cfg.confirm_seeds) {
         cp.push_back(point(base_x[f], slot, s, nullptr, 0));
-        cp.push_back(point(cand_x[static_cast<size_t>(best)][f], slot, s, &cr.candidate,
-                           round4(cand_x[static_cast<size_t>(best)][f][nk])));
+        cp.push_back(cand_point(ranked[0], f, slot, s));
       }
     }
+    for (size_t r = 1; r < ranked.size(); ++r)
+      for (size_t f = 0; f < d.base_folds.size(); ++f)
+        for (int s : cfg.confirm_seeds)
+          cp.push_back(cand_point(ranked[r], f, d.openings_m[d.base_folds[f].held_out], s));
+    std::string names;
+    for (size_t c : ranked) names += (names.empty() ? "" : ", ") + d.candidates[c].candidate.name;
     const auto recs = run_points((fs::path(in.out_dir) / "confirm").string(), cfg.base_case, cp, ro, cfg.angles,
-                                 d.solver_runs, "confirmation runs (base and " + cr.candidate.name + ")");
-    for (size_t f = 0; f < d.base_folds.size(); ++f) {
-      for (int model = 0; model < 2; ++model) {
-        FoldResult& fr = model == 0 ? d.base_folds[f] : cr.folds[f];
+                                 d.solver_runs, "confirmation runs (base and " + names + ")");
+    auto run_index = [&](size_t model, size_t f, size_t s) {  // model 0: base, r + 1: ranked[r]
+      const size_t nf = d.base_folds.size();
+      if (model <= 1) return (f * n_conf + s) * 2 + model;
+      return 2 * nf * n_conf + ((model - 2) * nf + f) * n_conf + s;
+    };
+    // Seed scatter of each model's own confirmation runs, per observable: the mean of the per-fold sample variances
+    // (relative for mass loss and flow rate, as the measured scatter is).
+    std::vector<std::map<Observable, std::pair<double, int>>> own_var(ranked.size() + 1);
+    for (size_t model = 0; model <= ranked.size(); ++model)
+      for (size_t f = 0; f < d.base_folds.size(); ++f) {
+        FoldResult& fr = model == 0 ? d.base_folds[f] : d.candidates[ranked[model - 1]].folds[f];
         fr.confirmed.assign(fr.test.size(), kNaN);
         for (size_t j = 0; j < fr.test.size(); ++j) {
+          const Datum& x = d.data[fr.test[j]];
           std::vector<double> v;
-          for (size_t s = 0; s < cfg.confirm_seeds.size(); ++s) {
-            const size_t k = (f * cfg.confirm_seeds.size() + s) * 2 + static_cast<size_t>(model);
-            v.push_back(value_of(recs[k], d.data[fr.test[j]].observable));
-          }
+          for (size_t s = 0; s < n_conf; ++s) v.push_back(value_of(recs[run_index(model, f, s)], x.observable));
           fr.confirmed[j] = mean_finite(v);
+          double sd = std_finite(v);
+          if (relative_scale(x.observable)) sd /= std::abs(x.measured);
+          if (!std::isfinite(sd)) continue;
+          own_var[model][x.observable].first += sd * sd;
+          own_var[model][x.observable].second += 1;
         }
       }
+    // With `own_runs`, a model's confirmed errors are in units of its own predictive scatter: an extension that makes
+    // the flow or the heap more erratic predicts a noisier 3-seed mean than the base optimum's noise runs suggest,
+    // and measured against their scatter a right model would be off by more than 1.
+    for (size_t model = 0; model <= ranked.size(); ++model) {
+      std::vector<double> sg(d.data.size());
+      std::map<std::string, double>& out =
+          model == 0 ? d.base_confirm_scatter : d.candidates[ranked[model - 1]].confirm_scatter;
+      for (size_t i = 0; i < d.data.size(); ++i) {
+        const Datum& x = d.data[i];
+        sg[i] = x.sigma_confirm;
+        const auto it = own_var[model].find(x.observable);
+        if (!cfg.confirm_own_scatter || it == own_var[model].end()) continue;
+        const double s_rel = std::sqrt(it->second.first / it->second.second);
+        out[key_of(x.observable)] = s_rel;
+        const double s_own = relative_scale(x.observable) ? s_rel * std::abs(x.measured) : s_rel;
+        sg[i] = std::max(std::sqrt(x.rep_var_of_mean + s_own * s_own / static_cast<double>(n_conf)),
+                         floor_sigma(cfg, x.observable, x.measured));
+      }
+      std::vector<FoldResult>& folds = model == 0 ? d.base_folds : d.candidates[ranked[model - 1]].folds;
+      for (FoldResult& fr : folds) {
+        fr.confirmed_sigma.clear();
+        for (size_t i : fr.test) fr.confirmed_sigma.push_back(sg[i]);
+      }
+      double& err = model == 0 ? d.base_confirmed_error : d.candidates[ranked[model - 1]].confirmed_error;
+      err = heldout_rms(folds, true);
     }
-    d.base_confirmed_error = heldout_rms(d.base_folds, true);
-    cr.confirmed_error = heldout_rms(cr.folds, true);
   }
+  d.confirm_own_scatter = cfg.confirm_own_scatter;
+  // The candidate the decision tests: among the confirmed ones whose surrogate shows the cut, the lowest confirmed
+  // error; the first-ranked when none does.
+  const double e0 = d.base_heldout_error;
+  auto sur_gain_of = [&](const CandidateResult& c) {
+    return c.penalised_error <= (1 - cfg.min_rel_gain_surrogate) * e0 &&
+           e0 - c.penalised_error >= cfg.min_abs_gain_surrogate;
+  };
+  int best = static_cast<int>(ranked[0]);
+  for (size_t c : ranked)
+    if (sur_gain_of(d.candidates[c]) &&
+        (!sur_gain_of(d.candidates[static_cast<size_t>(best)]) ||
+         d.candidates[c].confirmed_error < d.candidates[static_cast<size_t>(best)].confirmed_error))
+      best = static_cast<int>(c);
+  d.best_candidate = best;
+  d.confirmed_candidates = static_cast<int>(ranked.size());
 
-  // 6. Decision.
+  // 7. Decision.
   const CandidateResult& b = d.candidates[static_cast<size_t>(best)];
-  const double e0 = d.base_heldout_error, e0c = d.base_confirmed_error;
+  const double e0c = d.base_confirmed_error;
   const bool misfit = e0c >= cfg.min_base_error;
-  const bool sur_gain =
-      b.penalised_error <= (1 - cfg.min_rel_gain) * e0 && e0 - b.penalised_error >= cfg.min_abs_gain_surrogate;
+  const bool sur_gain = sur_gain_of(b);
   const bool conf_gain = b.confirmed_error <= (1 - cfg.min_rel_gain) * e0c && e0c - b.confirmed_error >= cfg.min_abs_gain;
   char buf[600];
   if (misfit && sur_gain && conf_gain) {
@@ -741,9 +807,10 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
     std::snprintf(buf, sizeof buf,
                   "%s: held-out error %.2f -> %.2f noise units (surrogate, penalised), %.2f -> %.2f in confirmation "
                   "runs: a cut of %.0f %%, beyond the noise (thresholds: base >= %.2f, cut >= %.0f %% and >= %.2f units "
-                  "confirmed, >= %.2f in the surrogate).",
+                  "confirmed, >= %.0f %% and >= %.2f units in the surrogate).",
                   b.candidate.name.c_str(), e0, b.penalised_error, e0c, b.confirmed_error, d.gain_pct,
-                  cfg.min_base_error, 100 * cfg.min_rel_gain, cfg.min_abs_gain, cfg.min_abs_gain_surrogate);
+                  cfg.min_base_error, 100 * cfg.min_rel_gain, cfg.min_abs_gain, 100 * cfg.min_rel_gain_surrogate,
+                  cfg.min_abs_gain_surrogate);
   } else {
     d.named_cause = "none";
     std::string why;
@@ -752,10 +819,11 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
     else why = "the best candidate's gain was not confirmed by the confirmation runs";
     std::snprintf(buf, sizeof buf,
                   "none: %s (base %.2f surrogate / %.2f confirmed noise units; best candidate %s %.2f penalised / "
-                  "%.2f confirmed; thresholds: base >= %.2f, cut >= %.0f %% and >= %.2f units confirmed, >= %.2f in the "
-                  "surrogate).",
+                  "%.2f confirmed; thresholds: base >= %.2f, cut >= %.0f %% and >= %.2f units confirmed, >= %.0f "
+                  "%% and >= %.2f units in the surrogate).",
                   why.c_str(), e0, e0c, b.candidate.name.c_str(), b.penalised_error, b.confirmed_error,
-                  cfg.min_base_error, 100 * cfg.min_rel_gain, cfg.min_abs_gain, cfg.min_abs_gain_surrogate);
+                  cfg.min_base_error, 100 * cfg.min_rel_gain, cfg.min_abs_gain, 100 * cfg.min_rel_gain_surrogate,
+                  cfg.min_abs_gain_surrogate);
   }
   d.verdict = buf;
   write_diagnosis(d, in.out_dir);

@@ -49,9 +49,14 @@ struct DiagnoseConfig {
   double min_rel_gain = 0.3;    ///< named only if the penalised extended error <= (1 - this) x base error ...
   double min_abs_gain = 1.0;    ///< ... and lower by at least this many noise units (confirmed) ...
   double min_abs_gain_surrogate = 1.0;  ///< ... and this many in the surrogate (default: min_abs_gain)
+  double min_rel_gain_surrogate = 0.3;  ///< the relative cut asked of the surrogate (default: min_rel_gain)
   double rel_noise_floor = 0.02;  ///< error scale at least this fraction of |measured| (mass) ...
   double abs_noise_floor_deg = 0.5;  ///< ... or this many degrees (angles)
   AngleDelta angle_delta = AngleDelta::per_opening;
+  int confirm_top = 1;  ///< how many of the best-ranked candidates the confirmation runs test ([decision])
+  /// Seed scatter in the confirmed errors' sigma ([decision] confirm_scatter): `base_optimum` (the noise runs', for
+  /// every model) or `own_runs` (each model's own confirmation runs, pooled per observable).
+  bool confirm_own_scatter = false;
   AngleOptions angles;
   std::vector<Candidate> candidates;
   // Synthetic data ([synth]): the hidden truth's base parameters, repetitions and measurement noise.
@@ -78,6 +83,7 @@ struct Datum {
   double sigma = 0;
   double sigma_confirm = 0;
   double sigma_noise_mean = 0;     ///< the same for the mean of the noise runs (n = noise seeds)
+  double rep_var_of_mean = 0;       ///< rep_scatter^2 / reps: the measured mean's variance (0 without rep_std)
   double rep_scatter = 0;           ///< measured repetition scatter, pooled per observable over the openings
   bool rep_scatter_pooled = false;  ///< false: the file gives no rep_std (the measurement term is 0)
   std::string label() const;  ///< "mass_loss_kg@0.05"
@@ -95,6 +101,7 @@ struct FoldResult {
   ModelFit fit;
   std::vector<size_t> test;  ///< datum indices of the held-out opening
   std::vector<double> confirmed;  ///< mean of the confirmation runs per test datum (NaN when not run)
+  std::vector<double> confirmed_sigma;  ///< error scale of each confirmed value (the model's own with own_runs)
 };
 
 struct CandidateResult {
@@ -108,6 +115,8 @@ struct CandidateResult {
   double heldout_error = 0;              ///< RMS over held-out data, noise units (surrogate)
   double penalised_error = 0;            ///< heldout_error x sqrt(n_train / (n_train - 1))
   double confirmed_error = -1;           ///< from confirmation runs; < 0 when not confirmed
+  std::map<std::string, double> confirm_scatter;  ///< own_runs: pooled seed scatter per observable key (relative
+                                                  ///< for mass loss and flow rate, deg for angles)
   double gain_pct = 0;                   ///< (base - penalised) / base x 100
 };
 
@@ -130,11 +139,14 @@ struct Diagnosis {
   std::vector<FoldResult> base_folds;
   double base_heldout_error = 0;
   double base_confirmed_error = -1;
+  std::map<std::string, double> base_confirm_scatter;  ///< own_runs: as CandidateResult::confirm_scatter
+  bool confirm_own_scatter = false;      ///< confirmed errors in units of each model's own seed scatter
+  int confirmed_candidates = 1;          ///< how many best-ranked candidates were confirmed
   std::vector<std::string> pattern;      ///< sentences: what the base fit gets wrong
   std::vector<CandidateResult> candidates;
   std::string named_cause = "none";
   std::string verdict;                   ///< one paragraph: why this cause (or none)
-  int best_candidate = -1;               ///< index of the best-ranked candidate (confirmed), -1 none
+  int best_candidate = -1;  ///< the candidate the decision tested (lowest confirmed error of the confirmed), -1 none
   double gain_pct = 0;                   ///< confirmed held-out error cut of the named cause, %
   int solver_runs = 0;                   ///< runs started by this call (0 when everything was resumed)
 };

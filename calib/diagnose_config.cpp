@@ -1,5 +1,6 @@
 // Diagnosis file (docs/diagnose.md "Diagnosis file"): base case, seeds, decision thresholds, candidates, and the
 // synthetic truth for the generator.
+#include <cstdio>
 #include <filesystem>
 #include <set>
 #include <toml++/toml.h>
@@ -31,6 +32,13 @@ double number(const toml::node& n, const std::string& file, const std::string& k
   throw InputError(file, "line " + std::to_string(n.source().begin.line) + ": key '" + key + "' must be a number");
 }
 
+// A range's bound as people write it ("100", not the shortest round-trip form "1e+02" of value_text).
+std::string bound_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 double number_in(const toml::table& t, const char* key, double def, double lo, double hi, const std::string& file,
                  const std::string& ctx) {
   const toml::node* n = t.get(key);
@@ -38,7 +46,7 @@ double number_in(const toml::table& t, const char* key, double def, double lo, d
   const double v = number(*n, file, ctx + "." + key);
   if (!(v >= lo && v <= hi))
     throw InputError(file, "line " + std::to_string(n->source().begin.line) + ": " + ctx + "." + key + " = " +
-                               value_text(v) + " outside [" + value_text(lo) + ", " + value_text(hi) + "]");
+                               value_text(v) + " outside [" + bound_text(lo) + ", " + bound_text(hi) + "]");
   return v;
 }
 
@@ -110,11 +118,24 @@ DiagnoseConfig read_diagnose_config(const std::string& path) {
     if (!found) throw InputError(path, "seeds.delta must be a subset of seeds.noise (paired runs share a seed)");
   }
   if (const toml::table* d = root["decision"].as_table()) {
-    check_keys(*d, {"min_base_error", "min_rel_gain", "min_abs_gain", "min_abs_gain_surrogate"}, path, "decision");
+    check_keys(*d, {"min_base_error", "min_rel_gain", "min_abs_gain", "min_abs_gain_surrogate",
+                    "min_rel_gain_surrogate", "confirm_scatter", "confirm_top"},
+               path, "decision");
+    if (const toml::node* n = d->get("confirm_scatter")) {
+      const auto v = n->value<std::string>();
+      const std::string line = "line " + std::to_string(n->source().begin.line) + ": ";
+      if (!v || (*v != "base_optimum" && *v != "own_runs"))
+        throw InputError(path, line + "decision.confirm_scatter must be \"base_optimum\" or \"own_runs\"");
+      c.confirm_own_scatter = *v == "own_runs";
+    }
+    const double top = number_in(*d, "confirm_top", c.confirm_top, 1, 10, path, "decision");
+    if (top != static_cast<int>(top)) throw InputError(path, "decision.confirm_top must be a whole number in [1, 10]");
+    c.confirm_top = static_cast<int>(top);
     c.min_base_error = number_in(*d, "min_base_error", c.min_base_error, 0, 100, path, "decision");
     c.min_rel_gain = number_in(*d, "min_rel_gain", c.min_rel_gain, 0, 1, path, "decision");
     c.min_abs_gain = number_in(*d, "min_abs_gain", c.min_abs_gain, 0, 100, path, "decision");
     c.min_abs_gain_surrogate = c.min_abs_gain;
+    c.min_rel_gain_surrogate = number_in(*d, "min_rel_gain_surrogate", c.min_rel_gain, 0, 1, path, "decision");
     c.min_abs_gain_surrogate =
         number_in(*d, "min_abs_gain_surrogate", c.min_abs_gain_surrogate, 0, 100, path, "decision");
   }

@@ -47,7 +47,7 @@ std::vector<double> heldout_abs(const Diagnosis& d, const std::vector<FoldResult
       const size_t i = f.test[j];
       const bool conf = j < f.confirmed.size() && std::isfinite(f.confirmed[j]);
       const double p = conf ? f.confirmed[j] : f.fit.predicted[i];
-      out[i] = std::abs(p - d.data[i].measured) / (conf ? d.data[i].sigma_confirm : d.data[i].sigma);
+      out[i] = std::abs(p - d.data[i].measured) / (conf ? f.confirmed_sigma[j] : d.data[i].sigma);
     }
   return out;
 }
@@ -189,16 +189,31 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
          : d.angle_delta == AngleDelta::linear ? "a line in the slot width over the openings (`delta.angles = \"linear\"`)"
                                                : "per opening")
      << ".\n\n";
+  md << "Confirmed: the mean of " << d.confirm_seeds_per_point << " runs at each fold's fitted point on its held-out "
+        "opening, for the base model and the " << d.confirmed_candidates << " best-ranked candidate(s); the decision "
+        "tests the confirmed candidate with the lowest confirmed error among those whose surrogate shows the cut.\n\n";
+  if (d.confirm_own_scatter && best) {
+    md << "Confirmed errors are in units of each model's own seed scatter (`decision.confirm_scatter = "
+          "\"own_runs\"`), pooled over its confirmation-stage runs:";
+    for (int m = 0; m < 2; ++m) {
+      md << (m ? "; " : " ") << (m ? best->candidate.name : std::string("base"));
+      for (const auto& [k, v] : m ? best->confirm_scatter : d.base_confirm_scatter)
+        md << " " << k << " " << fmt(v, k == std::string("mass_loss_kg") || k == std::string("flow_rate_kg_s")
+                                            ? "%.3f" : "%.2f");
+    }
+    md << " (relative for mass loss and flow rate, deg for angles).\n\n";
+  }
+  auto confirmed_text = [&](double e) { return e < 0 ? std::string("not run") : fmt(e, "%.2f"); };
   md << "| model | extra parameter (all openings) | held-out (surrogate) | penalised | confirmed | gain vs base |\n"
         "|---|---|---|---|---|---|\n";
-  md << "| base | - | " << fmt(d.base_heldout_error, "%.2f") << " | - | " << fmt(d.base_confirmed_error, "%.2f")
-     << " | - |\n";
+  md << "| base | - | " << fmt(d.base_heldout_error, "%.2f") << " | - | "
+     << confirmed_text(d.base_confirmed_error) << " | - |\n";
   for (const auto& c : d.candidates) {
     md << "| " << c.candidate.name << " | " << c.candidate.key << " = " << value_text(c.all_data.params.at(c.candidate.key))
        << " " << c.candidate.unit << " (base " << value_text(c.base_value) << "; delta measured at " << params_text(c.centre)
        << (c.rounds > 1 ? ", round 2" : "") << ") | " << fmt(c.heldout_error, "%.2f")
        << " | " << fmt(c.penalised_error, "%.2f") << " | "
-       << (c.confirmed_error >= 0 ? fmt(c.confirmed_error, "%.2f") : std::string("not run")) << " | "
+       << confirmed_text(c.confirmed_error) << " | "
        << fmt(c.gain_pct, "%+.0f") << " % (surrogate)";
     if (c.confirmed_error >= 0 && d.base_confirmed_error > 0)
       md << ", " << fmt(100 * (d.base_confirmed_error - c.confirmed_error) / d.base_confirmed_error, "%+.0f")
@@ -225,7 +240,10 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
      << ",\n  \"angle_delta\": " << json_quote(to_string(d.angle_delta))
      << ",\n  \"base\": {\"optimum\": " << params_json(d.optimum) << ", \"params\": " << params_json(d.base_all.params)
      << ", \"heldout_error\": "
-     << json_num(d.base_heldout_error) << ", \"confirmed_error\": " << json_num(d.base_confirmed_error) << "},\n  \"pattern\": [";
+     << json_num(d.base_heldout_error) << ", \"confirmed_error\": " << json_num(d.base_confirmed_error)
+     << ", \"confirm_scatter\": " << params_json(d.base_confirm_scatter) << "},\n  \"confirm_scatter_mode\": "
+     << json_quote(d.confirm_own_scatter ? "own_runs" : "base_optimum") << ",\n  \"best_candidate\": "
+     << (best ? json_quote(best->candidate.name) : std::string("null")) << ",\n  \"pattern\": [";
   for (size_t i = 0; i < d.pattern.size(); ++i) js << (i ? ", " : "") << json_quote(d.pattern[i]);
   js << "],\n  \"data\": [\n";
   for (size_t i = 0; i < d.data.size(); ++i) {
@@ -250,6 +268,7 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
        << ", \"delta_centre\": " << params_json(k.centre) << ", \"rounds\": " << k.rounds
        << ", \"heldout_error\": " << json_num(k.heldout_error) << ", \"penalised_error\": " << json_num(k.penalised_error)
        << ", \"confirmed_error\": " << (k.confirmed_error >= 0 ? json_num(k.confirmed_error) : "null")
+       << ", \"confirm_scatter\": " << params_json(k.confirm_scatter)
        << ", \"gain_pct_surrogate\": " << json_num(k.gain_pct) << "}" << (c + 1 < d.candidates.size() ? "," : "") << "\n";
   }
   js << "  ]\n}\n";

@@ -3,7 +3,8 @@
 # measurements with a hidden effect drawn from the seed, then dem-diagnose; also null data (no effect). Prints one
 # line per seed and the rates. Runs outside CI: each seed is 80-160 solver runs of data/cases/diagnose.toml.
 #   scripts/diagnose-id-rate.sh [FIRST_SEED] [LAST_SEED] [NULL_SEEDS]      (defaults 1 10 3)
-# Env: BUILD (default build), WORK (default out/diagnose-id-rate), PROCS (default nproc), SOLVER (dem-run).
+# Env: BUILD (default build), WORK (default out/diagnose-id-rate), PROCS (default nproc), SOLVER (dem-run),
+#      NULL_FIRST (first null seed, default 1: the null seeds are NULL_FIRST .. NULL_FIRST + NULL_SEEDS - 1).
 # Resumable: finished runs are reused, so a stopped call continues where it was.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -49,7 +50,8 @@ PY
   tail -1 "$table"
 }
 for s in $(seq "$first" "$last"); do one hidden "$s"; done
-for s in $(seq 1 "$nulls"); do one null "$s"; done
+null_first=${NULL_FIRST:-1}
+for s in $(seq "$null_first" $((null_first + nulls - 1))); do one null "$s"; done
 python3 - "$table" <<'PY'
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))

@@ -82,6 +82,9 @@ TEST_CASE("diagnosis file: the shipped one parses with its three candidates", "[
   CHECK(c.truth.count("contact.ced_j_m3") == 1);
   CHECK(c.angle_delta == AngleDelta::mean);
   CHECK(std::string(to_string(c.angle_delta)) == "mean");
+  CHECK(c.confirm_own_scatter);
+  CHECK(c.confirm_top == 2);
+  CHECK(c.min_rel_gain_surrogate == 0);
 }
 
 TEST_CASE("diagnosis file: bad input names the file, the key and the allowed values", "[diagnose]") {
@@ -107,6 +110,22 @@ TEST_CASE("diagnosis file: bad input names the file, the key and the allowed val
   const auto pool = write(d / "pool.toml", "base_case = \"case.toml\"\n[delta]\nangles = \"median\"\n" + cand);
   CHECK_THAT(error_of([&] { read_diagnose_config(pool); }), Catch::Contains("pool.toml") && Catch::Contains("line 3") &&
                                                                 Catch::Contains("per_opening, mean, linear"));
+  const auto sc = write(d / "sc.toml", "base_case = \"case.toml\"\n[decision]\nconfirm_scatter = \"own\"\n" + cand);
+  CHECK_THAT(error_of([&] { read_diagnose_config(sc); }), Catch::Contains("sc.toml") && Catch::Contains("line 3") &&
+                                                              Catch::Contains("\"base_optimum\" or \"own_runs\""));
+  const auto top = write(d / "top.toml", "base_case = \"case.toml\"\n[decision]\nconfirm_top = 1.5\n" + cand);
+  CHECK_THAT(error_of([&] { read_diagnose_config(top); }), Catch::Contains("decision.confirm_top must be a whole"));
+  const auto top0 = write(d / "top0.toml", "base_case = \"case.toml\"\n[decision]\nconfirm_top = 0\n" + cand);
+  CHECK_THAT(error_of([&] { read_diagnose_config(top0); }), Catch::Contains("decision.confirm_top") &&
+                                                                Catch::Contains("outside [1, 10]"));
+  const auto rs = write(d / "rs.toml", "base_case = \"case.toml\"\n[decision]\nmin_rel_gain_surrogate = 1.2\n" + cand);
+  CHECK_THAT(error_of([&] { read_diagnose_config(rs); }), Catch::Contains("decision.min_rel_gain_surrogate") &&
+                                                              Catch::Contains("outside [0, 1]"));
+  const auto dflt = write(d / "dflt.toml", "base_case = \"case.toml\"\n[decision]\nmin_rel_gain = 0.4\n" + cand);
+  const DiagnoseConfig dc = read_diagnose_config(dflt);
+  CHECK(dc.min_rel_gain_surrogate == Approx(0.4));  // defaults to min_rel_gain
+  CHECK_FALSE(dc.confirm_own_scatter);
+  CHECK(dc.confirm_top == 1);
   const auto none = write(d / "none.toml", "base_case = \"case.toml\"\n");
   CHECK_THAT(error_of([&] { read_diagnose_config(none); }), Catch::Contains("no [[candidate]]"));
 }
