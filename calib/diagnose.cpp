@@ -556,8 +556,6 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
   // surface. A hidden effect pulls the base optimum away from the truth, and the delta depends on where it is
   // measured, so round 2 measures it again at the extended model's round-1 optimum (when that moved) and refits.
   std::vector<std::vector<std::vector<double>>> cand_x(cfg.candidates.size());
-  std::vector<Predict> cand_pred(cfg.candidates.size());  // the accepted round's extended surrogate
-  std::vector<std::vector<double>> cand_lo(cfg.candidates.size()), cand_hi(cfg.candidates.size());
   auto moved = [&](const std::vector<double>& a, const std::vector<double>& b) {
     for (size_t k = 0; k < nk; ++k)
       if (std::abs(a[k] - b[k]) > 0.05 * (hi[k] - lo[k])) return true;
@@ -683,9 +681,6 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
       if (round == 0 || trial.heldout_error < cr.heldout_error) {
         cr = trial;
         cand_x[c] = xs;
-        cand_pred[c] = ext;
-        cand_lo[c] = elo;
-        cand_hi[c] = ehi;
       }
       const std::vector<double> next(fx.second.begin(), fx.second.begin() + static_cast<long>(nk));
       if (round == 0 && !moved(next, centre)) break;
@@ -794,7 +789,7 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
   d.best_candidate = best;
   d.confirmed_candidates = static_cast<int>(ranked.size());
 
-  // 7. Decision.
+  // 6. Decision.
   const CandidateResult& b = d.candidates[static_cast<size_t>(best)];
   const double e0c = d.base_confirmed_error;
   const bool misfit = e0c >= cfg.min_base_error;
