@@ -20,5 +20,5 @@ catch_discover_tests(calib_e2e_tests PROPERTIES LABELS "e2e" TIMEOUT 600)
 # Real single-node SLURM (exit 77 = skipped when slurm-wlm/munge are not installed or not root).
 add_test(NAME calib_slurm_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_e2e.sh $<TARGET_FILE:dem-sweep> $<TARGET_FILE:fake-dem-run>
-          ${CMAKE_CURRENT_BINARY_DIR}/slurm_e2e)
+          ${CMAKE_CURRENT_BINARY_DIR}/slurm_e2e $<TARGET_FILE:dem-run> ${PROJECT_SOURCE_DIR}/data/cases)
 set_tests_properties(calib_slurm_e2e PROPERTIES SKIP_RETURN_CODE 77 LABELS "slurm" TIMEOUT 300)
