@@ -1,5 +1,6 @@
 // Diagnosis file (docs/diagnose.md "Diagnosis file"): base case, seeds, decision thresholds, candidates, and the
 // synthetic truth for the generator.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <set>
@@ -198,6 +199,14 @@ DiagnoseConfig read_diagnose_config(const std::string& path) {
       if (r.size() != 2 || !(r[1] >= r[0])) throw InputError(path, ctx + ".synth_range must be [lo, hi] with hi >= lo");
       k.synth_lo = r[0];
       k.synth_hi = r[1];
+      // The fit clamps a candidate's strength to the span of its base and levels (the delta is only measured
+      // there), so a hidden strength beyond the largest level could never be fitted.
+      const double top = *std::max_element(k.levels.begin(), k.levels.end());
+      if (k.synth_hi > top)
+        throw InputError(path, "line " + std::to_string(t->get("synth_range")->source().begin.line) + ": " + ctx +
+                                   ".synth_range = [" + bound_text(r[0]) + ", " + bound_text(r[1]) +
+                                   "] reaches beyond the largest level " + bound_text(top) +
+                                   " (allowed: hi <= max(levels); the fit cannot reach a larger strength)");
     }
     c.candidates.push_back(k);
   }
