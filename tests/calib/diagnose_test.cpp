@@ -110,8 +110,9 @@ TEST_CASE("diagnosis file: bad input names the file, the key and the allowed val
   const auto beyond = write(d / "beyond.toml", "base_case = \"case.toml\"\n[[candidate]]\nname = \"x\"\nkey = \"k\"\n"
                                                  "levels = [0.3, 0.6]\nsynth_range = [0.6, 0.9]\n");
   CHECK_THAT(error_of([&] { read_diagnose_config(beyond); }),
-             Catch::Contains("beyond.toml") && Catch::Contains("line 6") && Catch::Contains("candidate[0].synth_range") &&
-                 Catch::Contains("largest level 0.6") && Catch::Contains("hi <= max(levels)"));
+             Catch::Contains("beyond.toml") && Catch::Contains("line 6") &&
+                 Catch::Contains("candidate[0].synth_range") && Catch::Contains("largest level 0.6") &&
+                 Catch::Contains("hi <= max(levels)"));
   const auto pool = write(d / "pool.toml", "base_case = \"case.toml\"\n[delta]\nangles = \"median\"\n" + cand);
   CHECK_THAT(error_of([&] { read_diagnose_config(pool); }), Catch::Contains("pool.toml") && Catch::Contains("line 3") &&
                                                                 Catch::Contains("per_opening, mean, linear"));

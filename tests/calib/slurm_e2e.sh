@@ -111,7 +111,8 @@ echo "fake solver: job $JOB ran 4 array tasks on $HOST; 4/4 rows ok"
 sed -e 's/^settle_max_time_s = .*/settle_max_time_s = 0.25/' -e 's/^flow_time_s = .*/flow_time_s = 0.15/' \
   -e 's/^ced_j_m3 = .*/ced_j_m3 = 0.0/' \
   -e 's/^snapshot_times_s = .*/snapshot_times_s = []/' "$CASES/diagnose.toml" > "$D/real_case.toml"
-grep -q '^flow_time_s = 0.15' "$D/real_case.toml" && grep -q '^ced_j_m3 = 0.0' "$D/real_case.toml" || fail "could not shorten $CASES/diagnose.toml"
+grep -q '^flow_time_s = 0.15' "$D/real_case.toml" && grep -q '^ced_j_m3 = 0.0' "$D/real_case.toml" ||
+  fail "could not shorten $CASES/diagnose.toml"
 cat > "$D/real_design.toml" <<TOML
 base_case = "real_case.toml"
 openings = [0.06]
