@@ -258,6 +258,12 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
       hs.reserve(guess);
       ls.reserve(guess);
       if (bridges) bs.reserve(guess);
+      struct Apart {
+        std::int32_t j;
+        unsigned char bridge;
+        contact::ContactHistory h;  // zero, but kept as found (a flipped zero is -0)
+      };
+      std::vector<Apart> apart;  // one row's separated entries while its touching ones move to the front
       // Rows split so that each thread gets about the same work: particles, entries, and the entries with history
       // (pairs in contact, which the kernel evaluates) weighted kContact more. The cost prefix is summed per block
       // (cost[i + 1] over the block's rows up to i); the search below adds the blocks before (integers: the same
@@ -279,6 +285,30 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
           ext = std::max(ext, j + 1);
           if (bridges) bs.push_back(has_old ? find_old_bridge(old, perm[i], perm[j]) : 0);
         });
+        // The row's touching entries (those with history) first, each group in cell order: the pair walk's
+        // touch test then mostly takes the same way several entries in a row, and its branch is predicted better
+        // than with the two kinds mixed (medium10k's speed case at 1 thread: faster in 13 of 13 interleaved runs,
+        // median loop 14.3 s against 16.0 s; docs/liggghts.md "Tenth session").
+        if (live > 0 && live < static_cast<std::int64_t>(nb.size() - first)) {
+          std::size_t w = first;
+          apart.clear();
+          for (std::size_t k = first; k < nb.size(); ++k) {
+            if (ls[k]) {
+              nb[w] = nb[k];
+              hs[w] = hs[k];
+              if (bridges) bs[w] = bs[k];
+              ls[w++] = 1;
+            } else {
+              apart.push_back({nb[k], bridges ? bs[k] : static_cast<unsigned char>(0), hs[k]});
+            }
+          }
+          for (const auto& e : apart) {
+            nb[w] = e.j;
+            hs[w] = e.h;
+            if (bridges) bs[w] = e.bridge;
+            ls[w++] = 0;
+          }
+        }
         nl.offsets[i + 1] = static_cast<std::int64_t>(nb.size());  // within the block; made global below
         run += 1 + static_cast<std::int64_t>(nb.size() - first) + kContact * live;
         if (threads > 1) cost[i + 1] = run;

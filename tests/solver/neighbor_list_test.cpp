@@ -1,7 +1,7 @@
 // The neighbour-list rebuild (solver/sim/neighbor_list.cpp): the list holds exactly the pairs within the cutoff
 // (against a brute-force search), the particle order and the list do not depend on the thread count (the parallel
 // counting sort is stable), the contact history follows the particles it belongs to, and the thread split covers
-// every row once.
+// every row once; in each row the entries in contact come first.
 #include <catch2/catch.hpp>
 
 #include <random>
@@ -102,6 +102,22 @@ TEST_CASE("neighbour list: order, list and carried history are the same at 1, 2,
       CHECK((ref.id[i] + ref.id[j]) % 3 == 0);
     }
   CHECK(carried > 200);
+  // In each row the entries with history (pairs in contact) come first, then those without.
+  std::size_t mixed_rows = 0;
+  bool grouped = true;
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    bool seen_apart = false, seen_live = false;
+    for (auto k = ref_list.offsets[i]; k < ref_list.offsets[i + 1]; ++k) {
+      const bool live = ref_list.history[static_cast<std::size_t>(k)].nonzero();
+      CHECK(ref_list.live[static_cast<std::size_t>(k)] == (live ? 1 : 0));
+      if (live && seen_apart) grouped = false;
+      seen_apart |= !live;
+      seen_live |= live;
+    }
+    mixed_rows += seen_apart && seen_live;
+  }
+  CHECK(grouped);
+  CHECK(mixed_rows > 100);  // rows with both kinds, where the order is not trivial
 
   for (int threads : {2, 3, 4}) {
     Particles q = p0;
