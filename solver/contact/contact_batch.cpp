@@ -29,7 +29,8 @@ __attribute__((always_inline)) inline void batch_body(const PairConstants& pc, C
       const double rj = b.rj[l];
       const double rsum = ri + rj;
       dist = std::sqrt(b.dist2[l]);
-      nx = b.dx[l] / dist, ny = b.dy[l] / dist, nz = b.dz[l] / dist;
+      const double inv_dist = 1.0 / dist;
+      nx = b.dx[l] * inv_dist, ny = b.dy[l] * inv_dist, nz = b.dz[l] * inv_dist;
       delta = rsum - dist;
       r_eff = ri * rj / (ri + rj);
       m_eff = b.mi[l] * b.mj[l] / (b.mi[l] + b.mj[l]);
@@ -46,7 +47,8 @@ __attribute__((always_inline)) inline void batch_body(const PairConstants& pc, C
     } else {
       // wall_forces_impl: d = x_i - closest point, R* = r, m* = m, lever_i = |d|, lever_j = 0, w_j = 0
       dist = std::sqrt(b.dist2[l]);
-      nx = b.dx[l] / dist, ny = b.dy[l] / dist, nz = b.dz[l] / dist;
+      const double inv_dist = 1.0 / dist;
+      nx = b.dx[l] * inv_dist, ny = b.dy[l] * inv_dist, nz = b.dz[l] * inv_dist;
       delta = ri - dist;
       r_eff = ri;
       m_eff = b.mi[l];
@@ -96,7 +98,8 @@ __attribute__((always_inline)) inline void batch_body(const PairConstants& pc, C
     const bool slide = f_abs > limit;
     const double scale = limit / f_abs;
     const double cfx = fx * scale, cfy = fy * scale, cfz = fz * scale;
-    const double csx = -cfx / k_t, csy = -cfy / k_t, csz = -cfz / k_t;
+    // -cf/k_t with f = -k_t s, without the three divisions (the scalar law does the same)
+    const double csx = sx * scale, csy = sy * scale, csz = sz * scale;
     sx = slide ? csx : sx;
     sy = slide ? csy : sy;
     sz = slide ? csz : sz;
@@ -141,7 +144,8 @@ __attribute__((always_inline)) inline void batch_body(const PairConstants& pc, C
       const bool roll_slide = m_abs > r_limit;
       const double rscale = r_limit / m_abs;
       const double cmx = mx * rscale, cmy = my * rscale, cmz = mz * rscale;
-      const double crx = -cmx / k_r, cry = -cmy / k_r, crz = -cmz / k_r;
+      // -cm/k_r with m = -k_r r, as above
+      const double crx = rx * rscale, cry = ry * rscale, crz = rz * rscale;
       b.rx[l] = roll_slide ? crx : rx;
       b.ry[l] = roll_slide ? cry : ry;
       b.rz[l] = roll_slide ? crz : rz;

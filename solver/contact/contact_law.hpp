@@ -47,6 +47,10 @@ struct ContactHistory {
   }
 };
 
+/// Unit normal from the vector d between the centres (or from the wall point) and its length dist: one division
+/// and three products (the batch kernel forms it the same way, so both round alike).
+inline Vec3 unit_normal(const Vec3& d, double dist) { return d * (1.0 / dist); }
+
 struct ContactResult {
   Vec3 force_i;      ///< total force on i, N (j receives -force_i)
   Vec3 torque_i;     ///< N m

@@ -52,8 +52,9 @@ DD_INLINE Vec3 rolling_spring_torque_from_rotation(Vec3& rotation, const Vec3& n
   Vec3 torque = -k_r * rotation;
   const double m = torque.norm();
   if (m > limit) {
-    torque *= limit / m;
-    rotation = -torque / k_r;
+    const double scale = limit / m;  // rotation = -torque/k_r after the cap: scaled like the torque
+    torque *= scale;
+    rotation *= scale;
     return torque;
   }
   return torque - damping_coeff * w_r;

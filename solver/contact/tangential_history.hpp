@@ -22,8 +22,10 @@ DD_INLINE Vec3 tangential_history_force(Vec3& shear, const Vec3& n, const Vec3& 
   Vec3 f = -k_t * shear;
   const double f_abs = f.norm();
   if (f_abs > limit) {
-    f *= limit / f_abs;
-    shear = -f / k_t;
+    // shear = -f/k_t after the cap, i.e. the displacement scaled like the force (no division by k_t).
+    const double scale = limit / f_abs;
+    f *= scale;
+    shear *= scale;
     return f;
   }
   return f - gamma_t * v_t;

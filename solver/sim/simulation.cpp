@@ -228,7 +228,7 @@ void Simulation::wall_forces_impl(std::size_t i, int thread, Vec3& f, Vec3& t, d
     const double dist = std::sqrt(dist2);
     const contact::PairConstants& pc = setup_.wall_materials[static_cast<std::size_t>(w.material)];
     ContactGeometry geo;
-    geo.n = d / dist;
+    geo.n = contact::unit_normal(d, dist);
     geo.delta = r - dist;
     geo.r_eff = r;
     geo.m_eff = p_.mass[i];
@@ -481,7 +481,7 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
         }
         const double dist = std::sqrt(dist2);
         ContactGeometry geo;
-        geo.n = dx / dist;
+        geo.n = contact::unit_normal(dx, dist);
         geo.delta = rsum - dist;
         geo.r_eff = contact::effective_radius(ri, rj);
         geo.m_eff = contact::effective_mass(p_.mass[i], p_.mass[j]);

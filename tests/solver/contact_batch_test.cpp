@@ -61,7 +61,7 @@ template <RollingModel R, CohesionModel C>
 Expected scalar(const contact::PairConstants& pc, const Lane& l, bool wall, double dt, bool reduce) {
   const double dist = std::sqrt(l.d.squaredNorm());
   contact::ContactGeometry geo;
-  geo.n = l.d / dist;
+  geo.n = contact::unit_normal(l.d, dist);
   if (wall) {  // as Simulation::wall_forces_impl
     geo.delta = l.ri - dist;
     geo.r_eff = l.ri;
