@@ -11,3 +11,7 @@ set_target_properties(settled_energy PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJE
 add_executable(bench_isa bench_isa.cpp)
 target_link_libraries(bench_isa PRIVATE dd_solver)
 set_target_properties(bench_isa PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+add_executable(bench_core_latency bench_core_latency.cpp)
+target_link_libraries(bench_core_latency PRIVATE dd_solver CLI11::CLI11)
+set_target_properties(bench_core_latency PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
