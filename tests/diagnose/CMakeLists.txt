@@ -1,7 +1,7 @@
 # Discrepancy loop end to end on the real solver (docs/diagnose.md "Tests"): a base sweep (fixture), then one
 # hidden-effect test and one null test, run side by side (one solver process each on a 2-core CI machine).
 # The seed of the hidden test draws the hidden candidate and its strength; DD_DIAGNOSE_SEED overrides it.
-set(DD_DIAGNOSE_SEED 1 CACHE STRING "seed of the hidden-effect test of the discrepancy loop")
+set(DD_DIAGNOSE_SEED 2 CACHE STRING "seed of the hidden-effect test of the discrepancy loop")
 set(DD_DIAGNOSE_NULL_SEED 1 CACHE STRING "seed of the null test of the discrepancy loop")
 set(diag_work ${CMAKE_CURRENT_BINARY_DIR}/work)
 set(diag_sh ${CMAKE_CURRENT_SOURCE_DIR}/diagnose_e2e.sh)
