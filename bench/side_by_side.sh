@@ -35,8 +35,9 @@ run_liggghts() {  # dir ranks
     { echo "LIGGGHTS failed in $1:"; tail -5 "$1/screen.txt"; return 1; }
 }
 
-aor_of() {  # hook: dem-angles, when another engineer's tool is in build/
-  if [ -x "$BUILD/dem-angles" ]; then "$BUILD/dem-angles" "$1" 2>/dev/null | grep -oiE 'aor[^0-9-]*[-0-9.]+' | grep -oE '[-0-9.]+$' | head -1 || echo -
+aor_of() {  # the AOR of a run file, mean of both flanks (dem-angles' per-opening line); - without dem-angles
+  if [ -x "$BUILD/dem-angles" ]; then
+    "$BUILD/dem-angles" "$1" 2>/dev/null | grep -oE 'AOR [-0-9.]+' | head -1 | awk '{print $2}' | grep . || echo -
   else echo -; fi
 }
 
