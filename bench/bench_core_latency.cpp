@@ -1,4 +1,4 @@
-/// What it costs to move data between two cores on this machine, the floor under the solver's 2-thread efficiency:
+/// What it costs to move data between two cores on this machine, part of the cost of the solver's second thread:
 /// - the one-way latency of a cache line passed between two threads pinned to two CPUs (a flag ping-pong);
 /// - an OpenMP barrier of 2 threads inside one parallel region;
 /// - entering and leaving an empty parallel region of 2 threads (the fork and join of every time step).
