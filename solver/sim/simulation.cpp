@@ -328,31 +328,37 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
 #pragma omp barrier
     }  // after the barrier (which flushes): all positions new, need_rebuild the same in every thread
     if (!need_rebuild) {
-    // Thread 0 writes straight into the particle arrays; the others into private buffers summed below in a
-    // fixed order, so the result does not depend on scheduling.
-    Vec3* F = p_.f.data();
-    Vec3* T = p_.t.data();
-    if (tid != 0) {
-      // Only rows [thread_rows[tid], thread_hi[tid]) of the buffer are written (the rows of this thread and their
-      // partners j > i); the rest stays +0 and is neither cleared nor summed (adding +0 changes no sum here:
-      // the sums start at +0 and so are never -0).
-      thread_f_[tid].resize(n);
-      thread_t_[tid].resize(n);
-      const std::size_t lo = nlist_.thread_rows[static_cast<std::size_t>(tid)];
-      const std::size_t hi = nlist_.thread_hi[static_cast<std::size_t>(tid)];
-      std::fill(thread_f_[tid].begin() + lo, thread_f_[tid].begin() + hi, Vec3::Zero());
-      std::fill(thread_t_[tid].begin() + lo, thread_t_[tid].begin() + hi, Vec3::Zero());
-      F = thread_f_[tid].data();
-      T = thread_t_[tid].data();
-    } else if (!drift) {
-      std::fill(p_.f.begin(), p_.f.end(), Vec3::Zero());
-      std::fill(p_.t.begin(), p_.t.end(), Vec3::Zero());
-    }
-    std::fill(thread_wall_f_[tid].begin(), thread_wall_f_[tid].end(), Vec3::Zero());
-    // No barrier here: until the one after the pair loop each thread writes only its own buffers (thread 0 the
-    // particle arrays) and history entries, and reads what no thread writes.
+    // Each thread adds the forces on its own rows straight into the particle arrays, and those on partners in
+    // higher threads' rows (j >= row_end; the list holds j > i only) into a private buffer, which the partner's
+    // owner adds below. The owner is the highest thread that reaches a particle, so the sum is formed as
+    // (S_0 + ... + S_{owner-1}) + S_owner: the same bits as adding the threads' sums in thread order, whatever the
+    // scheduling. A shared partner's force then crosses the cores once a step (buffer to owner) instead of twice
+    // (the owner's cleared line to the writer and back), and every thread but the last writes its own rows in place.
     const std::size_t row_begin = nlist_.thread_rows[static_cast<std::size_t>(tid)];
     const std::size_t row_end = nlist_.thread_rows[static_cast<std::size_t>(tid) + 1];
+    Vec3* F = p_.f.data();
+    Vec3* T = p_.t.data();
+    Vec3* Fx = F;  // partners j >= row_end
+    Vec3* Tx = T;
+    if (nt > 1) {
+      // Only rows [row_end, thread_hi[tid]) of the buffer are written; the rest is neither cleared nor read.
+      const std::size_t hi = nlist_.thread_hi[static_cast<std::size_t>(tid)];
+      if (hi > row_end) {
+        thread_f_[tid].resize(n);
+        thread_t_[tid].resize(n);
+        std::fill(thread_f_[tid].begin() + row_end, thread_f_[tid].begin() + hi, Vec3::Zero());
+        std::fill(thread_t_[tid].begin() + row_end, thread_t_[tid].begin() + hi, Vec3::Zero());
+        Fx = thread_f_[tid].data();
+        Tx = thread_t_[tid].data();
+      }
+    }
+    if (!drift) {  // the drift clears them otherwise
+      std::fill(p_.f.begin() + row_begin, p_.f.begin() + row_end, Vec3::Zero());
+      std::fill(p_.t.begin() + row_begin, p_.t.begin() + row_end, Vec3::Zero());
+    }
+    std::fill(thread_wall_f_[tid].begin(), thread_wall_f_[tid].end(), Vec3::Zero());
+    // No barrier here: until the one after the pair loop each thread writes only its own rows' forces, its own
+    // buffers and history entries, and reads what no thread writes.
     if (use_batch) {
       // The batch kernel (contact_batch.hpp): touching entries are gathered in list order, evaluated a batch at
       // a time, and their forces added in list order, so every sum is formed as in the scalar loop below.
@@ -368,10 +374,11 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
           h.shear = Vec3(B.sx[c], B.sy[c], B.sz[c]);
           if constexpr (R == RollingModel::kEpsd2) h.rolling = Vec3(B.rx[c], B.ry[c], B.rz[c]);
           const Vec3 f(B.fx[c], B.fy[c], B.fz[c]);
+          const bool own_j = j < row_end;
           F[i] += f;
-          F[j] -= f;
+          (own_j ? F : Fx)[j] -= f;
           T[i] += Vec3(B.tix[c], B.tiy[c], B.tiz[c]);
-          T[j] += Vec3(B.tjx[c], B.tjy[c], B.tjz[c]);
+          (own_j ? T : Tx)[j] += Vec3(B.tjx[c], B.tjy[c], B.tjz[c]);
           max_ov = std::max(max_ov, B.ov[c]);
         }
         count = 0;
@@ -468,7 +475,7 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
               if (fc != 0.0) {
                 const Vec3 fi = (-fc / dist) * dx;
                 F[i] += fi;
-                F[j] -= fi;
+                (j < row_end ? F : Fx)[j] -= fi;
               }
               continue;
             }
@@ -497,24 +504,37 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
               contact::capillary_pair_force(cap, nlist_.bridge[static_cast<std::size_t>(k)], -geo.delta, ri, rj);
           const Vec3 fi = res.force_i - fc * geo.n;
           F[i] += fi;
-          F[j] -= fi;
+          (j < row_end ? F : Fx)[j] -= fi;
         } else {
           F[i] += res.force_i;
-          F[j] -= res.force_i;
+          (j < row_end ? F : Fx)[j] -= res.force_i;
         }
         T[i] += res.torque_i;
-        T[j] += res.torque_j;
+        (j < row_end ? T : Tx)[j] += res.torque_j;
         max_ov = std::max(max_ov, geo.delta / std::min(ri, rj));
       }
     }
 #pragma omp barrier
     // Per particle: the other threads' partial sums, then the walls, then (in step()) the second half kick.
     auto reduce_threads = [&](std::size_t i) {
-      for (int t = 1; t < nt; ++t) {
-        if (i < nlist_.thread_rows[static_cast<std::size_t>(t)] || i >= nlist_.thread_hi[static_cast<std::size_t>(t)])
+      // The lower threads' buffers in thread order, then this thread's own sum (see the pair loop).
+      Vec3 f_low, t_low;
+      bool any = false;
+      for (int t = 0; t < tid; ++t) {
+        if (i < nlist_.thread_rows[static_cast<std::size_t>(t) + 1] || i >= nlist_.thread_hi[static_cast<std::size_t>(t)])
           continue;
-        p_.f[i] += thread_f_[t][i];
-        p_.t[i] += thread_t_[t][i];
+        if (any) {
+          f_low += thread_f_[t][i];
+          t_low += thread_t_[t][i];
+        } else {
+          f_low = thread_f_[t][i];
+          t_low = thread_t_[t][i];
+          any = true;
+        }
+      }
+      if (any) {
+        p_.f[i] = f_low + p_.f[i];
+        p_.t[i] = t_low + p_.t[i];
       }
     };
     if (use_wall_batch) {
