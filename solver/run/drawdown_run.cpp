@@ -105,8 +105,9 @@ class Runner {
         }
       }
       skip_bookkeeping = false;
-      sim_->step();
-      if (sim_->max_overlap_fraction() > c_.guards.max_overlap_fraction) overlap_error();
+      // The steps up to the next one where bookkeeping may act, in one go (one OpenMP region between rebuilds).
+      sim_->run_steps(steps_to_next_event(), c_.guards.max_overlap_fraction);
+      if (sim_->overlap_step() >= 0) overlap_error();
       if (o_.halt_after_steps >= 0 && sim_->step_count() >= o_.halt_after_steps) std::_Exit(137);
       if (o_.progress) progress();
     }
@@ -143,6 +144,29 @@ class Runner {
   }
 
   double settle_min_time() const { return c_.fill.packing_file.empty() ? c_.fill.settle_min_time_s : 0.0; }
+
+  /// How many steps (>= 1) may run before bookkeeping() or the loop's own checks can act again: at the next check
+  /// step, when the time reaches one of bookkeeping's thresholds, or at --halt-after-steps. The time is accumulated
+  /// as Simulation does it, step by step, so the steps run in one go end where the step-by-step loop would act.
+  std::int64_t steps_to_next_event() const {
+    const std::int64_t step = sim_->step_count();
+    const std::int64_t interval = c_.guards.check_interval_steps;
+    std::int64_t limit = interval - step % interval;
+    if (o_.halt_after_steps >= 0) limit = std::max<std::int64_t>(1, std::min(limit, o_.halt_after_steps - step));
+    double next = st_.next_sample_t;  // t >= min(a, b) exactly when t >= a or t >= b
+    if (c_.output.checkpoint_interval_s > 0 && !o_.out_path.empty()) next = std::min(next, st_.next_checkpoint_t);
+    if (st_.phase == 1) {
+      next = std::min(next, st_.t_open + c_.time.flow_time_s - 0.5 * sim_->dt_s());
+      if (st_.next_snapshot < static_cast<std::int64_t>(snap_times_.size()))
+        next = std::min(next, st_.t_open + snap_times_[static_cast<std::size_t>(st_.next_snapshot)]);
+    }
+    double t = sim_->time_s();
+    for (std::int64_t k = 1; k < limit; ++k) {
+      t += sim_->dt_s();
+      if (t >= next) return k;
+    }
+    return limit;
+  }
 
   /// Phase changes, load-cell samples and snapshots at the current state. Returns true when the run is over.
   bool bookkeeping() {
@@ -265,7 +289,7 @@ class Runner {
 
   [[noreturn]] void overlap_error() const {
     std::ostringstream os;
-    os << "overlap of " << 100.0 * sim_->max_overlap_fraction() << " % of a radius at t = " << sim_->time_s()
+    os << "overlap of " << 100.0 * sim_->overlap_fraction() << " % of a radius at t = " << sim_->overlap_time_s()
        << " s exceeds guards.max_overlap_fraction = " << c_.guards.max_overlap_fraction << " (E = "
        << c_.particles.youngs_modulus_pa << " Pa, CED = " << c_.contact.ced_j_m3 << " J/m3, dt = " << ts_.dt_s
        << " s): particles too soft for the cohesion or the impacts, or the time step too large";

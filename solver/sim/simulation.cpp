@@ -5,6 +5,7 @@
 #include <istream>
 #include <ostream>
 #include <sstream>
+#include <stdexcept>
 
 #include <omp.h>
 
@@ -159,11 +160,49 @@ void Simulation::step() {
   ++steps_;
 }
 
-bool Simulation::compute_forces(bool kick, bool drift) {
-  bool done = true;
+std::int64_t Simulation::run_steps(std::int64_t n, double overlap_limit) {
+  overlap_step_ = -1;
+  std::int64_t done = 0;
+  while (done < n) {
+    // Full steps in one parallel region, until n, a due rebuild or an overlap above the limit; each step's
+    // arithmetic is that of step(), so the trajectory is the same bit for bit.
+    const std::int64_t k = advance(true, true, n - done, overlap_limit);
+    for (std::int64_t s = 0; s < k; ++s) {
+      time_s_ += setup_.dt_s;
+      ++steps_;
+      if (s == overlap_step_in_call_) {
+        overlap_step_ = steps_;
+        overlap_time_s_ = time_s_;
+        overlap_fraction_ = overlap_in_call_;
+      }
+    }
+    done += k;
+    if (drift_pending_) {  // the step after the last completed one has drifted: finish it as step() does
+      if (rebuild_pending_) rebuild();
+      compute_forces(true);
+      time_s_ += setup_.dt_s;
+      ++steps_;
+      ++done;
+      if (overlap_step_ < 0 && max_overlap_fraction_ > overlap_limit) {
+        overlap_step_ = steps_;
+        overlap_time_s_ = time_s_;
+        overlap_fraction_ = max_overlap_fraction_;
+      }
+    }
+    if (overlap_step_ >= 0) break;
+  }
+  return done;
+}
+
+bool Simulation::compute_forces(bool kick, bool drift) { return advance(kick, drift, 1, kNoOverlapLimit) == 1; }
+
+std::int64_t Simulation::advance(bool kick, bool drift, std::int64_t steps, double overlap_limit) {
+  std::int64_t done = 0;
   contact::dispatch_models(setup_.rolling, setup_.cohesion, [&](auto r, auto c) {
-    if (setup_.capillary.on) done = compute_forces_impl<decltype(r)::value, decltype(c)::value, true>(kick, drift);
-    else done = compute_forces_impl<decltype(r)::value, decltype(c)::value, false>(kick, drift);
+    constexpr RollingModel R = decltype(r)::value;
+    constexpr CohesionModel C = decltype(c)::value;
+    if (setup_.capillary.on) done = compute_forces_impl<R, C, true>(kick, drift, steps, overlap_limit);
+    else done = compute_forces_impl<R, C, false>(kick, drift, steps, overlap_limit);
   });
   return done;
 }
@@ -247,7 +286,8 @@ void Simulation::wall_forces_impl(std::size_t i, int thread, Vec3& f, Vec3& t, d
 }
 
 template <RollingModel R, CohesionModel C, bool Capillary>
-bool Simulation::compute_forces_impl(bool kick, bool drift) {
+std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t steps, double overlap_limit) {
+  if (steps > 1 && !(kick && drift)) throw std::logic_error("Simulation::advance: several steps need kick and drift");
   const std::size_t n = p_.size();
   const double half = 0.5 * setup_.dt_s;
   const Vec3 g = setup_.gravity;
@@ -275,9 +315,19 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
     w[1] += t[1] * c;
     w[2] += t[2] * c;
   };
-  double max_ov = 0.0;  // largest overlap / radius of the step
   const double trigger = 0.25 * setup_.skin_m * setup_.skin_m;  // (skin/2)^2
+  // Shared by the team. A flag is set only by the step that ends the call (a rebuild is due), so the steps before it
+  // need no reset. Each thread's overlap of step s goes to ov_slot[].v[s & 1]: a step fills its own while the
+  // threads still read the previous one's (see the loop).
   int need_rebuild = 0;
+  struct alignas(64) OverlapSlot {
+    double v[2];  // largest overlap / radius of the thread's contacts in the step
+  };
+  std::vector<OverlapSlot> ov_slot(static_cast<std::size_t>(nt));
+  std::int64_t completed = 0;  // steps with forces and kick done (written by thread 0)
+  bool stopped_after_drift = false;
+  std::int64_t violation_step = -1;
+  double violation_ov = 0.0;
   // Every per-particle phase (drift, walls, kick) takes the rows the pair walk gives each thread, so a thread
   // mostly reads back lines it wrote itself: with the even split of `omp for` the walls and the drift of about a
   // fifth of the particles ran on the other core than their pair rows (small.toml's speed case, 2 threads).
@@ -297,10 +347,16 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
   // and atomic inside are then orphaned constructs of a team of one, as the standard allows; not so inside another
   // team's region (a caller's own OpenMP threads), where the barrier would bind to that team, so there the region
   // is kept.
-  auto per_thread = [&](double& max_ov) {
+  //
+  // `steps` > 1 holds the region over that many steps (one fork and join instead of one a step; rebuilds and the
+  // run's bookkeeping happen outside it). A step needs no barrier at its end: the next one's drift writes only the
+  // thread's own rows, which no other thread reads before the barrier after the drift.
+  auto per_thread = [&]() {
     const int tid = omp_get_thread_num();
     std::size_t own_lo, own_hi;
     rows_of(static_cast<std::size_t>(tid), own_lo, own_hi);
+    for (std::int64_t step = 0; step < steps; ++step) {  // (the body keeps the indentation of a single step)
+    double max_ov = 0.0;  // largest overlap / radius of this thread's contacts in the step
     if (drift) {
       // The particles' forces are read here for the last time, so each is cleared for the pair loop too.
       int moved_far = 0;
@@ -327,7 +383,23 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
       }
 #pragma omp barrier
     }  // after the barrier (which flushes): all positions new, need_rebuild the same in every thread
-    if (!need_rebuild) {
+    // Also complete after it: every thread's overlap of the previous step, so all threads take the same decision.
+    bool stop = need_rebuild != 0;
+    if (step > 0 && overlap_limit < kNoOverlapLimit) {
+      double prev = 0.0;
+      for (const auto& slot : ov_slot) prev = std::max(prev, slot.v[(step - 1) & 1]);
+      if (prev > overlap_limit) {
+        stop = true;
+        if (tid == 0) {
+          violation_step = step - 1;
+          violation_ov = prev;
+        }
+      }
+    }
+    if (stop) {
+      if (tid == 0) stopped_after_drift = true;
+      break;
+    }
     // Each thread adds the forces on its own rows straight into the particle arrays, and those on partners in
     // higher threads' rows (j >= row_end; the list holds j > i only) into a private buffer, which the partner's
     // owner adds below. The owner is the highest thread that reaches a particle, so the sum is formed as
@@ -621,22 +693,36 @@ bool Simulation::compute_forces_impl(bool kick, bool drift) {
         if (kick) kick_half(i);
       }
     }
-    }  // !need_rebuild
+    ov_slot[static_cast<std::size_t>(tid)].v[step & 1] = max_ov;
+    if (tid == 0) completed = step + 1;
+    }  // steps
   };
   if (nt == 1 && !omp_in_parallel()) {
-    per_thread(max_ov);
+    per_thread();
   } else {
-#pragma omp parallel num_threads(nt) reduction(max : max_ov)
-    per_thread(max_ov);  // the thread's private copy of max_ov
+#pragma omp parallel num_threads(nt)
+    per_thread();
   }
-  if (need_rebuild) return false;
+  drift_pending_ = stopped_after_drift;
+  rebuild_pending_ = stopped_after_drift && need_rebuild != 0;
+  overlap_step_in_call_ = -1;
+  if (completed == 0) return 0;
+  // The last completed step's wall forces and overlap (a step stopped after its drift has touched neither).
   for (std::size_t w = 0; w < wall_force_.size(); ++w) {
     Vec3 s = Vec3::Zero();
     for (int t = 0; t < nt; ++t) s += thread_wall_f_[t][w];
     wall_force_[w] = s;
   }
-  max_overlap_fraction_ = max_ov;
-  return true;
+  double last = 0.0;
+  for (const auto& slot : ov_slot) last = std::max(last, slot.v[(completed - 1) & 1]);
+  max_overlap_fraction_ = last;
+  if (violation_step < 0 && last > overlap_limit) {
+    violation_step = completed - 1;
+    violation_ov = last;
+  }
+  overlap_step_in_call_ = violation_step;
+  overlap_in_call_ = violation_ov;
+  return completed;
 }
 
 double Simulation::kinetic_energy_translational() const {

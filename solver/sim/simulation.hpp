@@ -42,9 +42,16 @@ class Simulation {
 
   /// Advances one time step.
   void step();
-  void run_steps(std::int64_t n) {
-    for (std::int64_t k = 0; k < n; ++k) step();
-  }
+  /// Advances n steps, the same bit for bit as n calls of step(), holding one OpenMP region over the steps between
+  /// rebuilds. Stops early, at most one step after the first step whose largest overlap / radius exceeds
+  /// `overlap_limit`, and reports that step in overlap_step(). Returns the steps advanced.
+  std::int64_t run_steps(std::int64_t n, double overlap_limit = kNoOverlapLimit);
+  static constexpr double kNoOverlapLimit = 1e300;
+  /// The step count after the step that exceeded run_steps()'s overlap limit in its last call, or -1; with its time
+  /// and overlap / radius.
+  std::int64_t overlap_step() const { return overlap_step_; }
+  double overlap_time_s() const { return overlap_time_s_; }
+  double overlap_fraction() const { return overlap_fraction_; }
 
   double time_s() const { return time_s_; }
   std::int64_t step_count() const { return steps_; }
@@ -92,8 +99,12 @@ class Simulation {
   /// `drift`: first step()'s first half kick and drift in the same parallel region (one fork and join per step);
   /// returns false, with no forces computed, when a particle moved far enough to need a list rebuild first.
   bool compute_forces(bool kick = false, bool drift = false);
+  /// Up to `steps` steps of compute_forces(kick, drift) in one parallel region (steps > 1: full steps, kick and
+  /// drift). Stops after the drift of a step that needs a rebuild, or that follows a step whose overlap exceeded
+  /// `overlap_limit` (drift_pending_ set; rebuild_pending_ when a rebuild is due). Returns the completed steps.
+  std::int64_t advance(bool kick, bool drift, std::int64_t steps, double overlap_limit);
   template <RollingModel R, CohesionModel C, bool Capillary>
-  bool compute_forces_impl(bool kick, bool drift);
+  std::int64_t compute_forces_impl(bool kick, bool drift, std::int64_t steps, double overlap_limit);
   template <RollingModel R, CohesionModel C>
   void wall_forces_impl(std::size_t i, int thread, Vec3& f, Vec3& t, double& max_ov);
   int wall_contact_slot(std::size_t i, std::size_t wi, Vec3& d, double& dist2);
@@ -137,6 +148,11 @@ class Simulation {
   std::int64_t steps_ = 0;
   std::int64_t rebuilds_ = 0;
   double max_overlap_fraction_ = 0.0;
+  bool drift_pending_ = false, rebuild_pending_ = false;
+  std::int64_t overlap_step_in_call_ = -1;  ///< index within advance()'s steps of an overlap above the limit
+  double overlap_in_call_ = 0.0;            ///< and that overlap / radius
+  std::int64_t overlap_step_ = -1;
+  double overlap_time_s_ = 0.0, overlap_fraction_ = 0.0;
   double max_radius_ = 0.0;
 };
 
