@@ -61,10 +61,11 @@ def agree(table):
 
 
 def speed(table):
-    """table lines: case solver threads rep h5|wall:seconds:n:steps (LIGGGHTS: the sum of its loop times).
+    """table lines: case solver threads h5|wall:seconds:n:steps [repetition] (LIGGGHTS: the sum of its loop times).
     Like for like: ours is rated by its loop time too (metadata loop_time_s); the rate over its whole run
-    (start-up, packing read and run file included) is the extra column."""
-    data, whole = {}, {}
+    (start-up, packing read and run file included) is the extra column. With repetitions, the 2-thread efficiency
+    rate(2) / (2 rate(1)) is also given per repetition (its 1- and 2-thread runs back to back)."""
+    data, whole, by_rep = {}, {}, {}
     for line in open(table):
         p = line.split()
         if len(p) < 4:
@@ -78,6 +79,8 @@ def speed(table):
             rate = s["n"] * s["steps"] / (s["loop"] if s["loop"] else s["wall"])
             whole.setdefault((case, threads), []).append(s["n"] * s["steps"] / s["wall"])
         data.setdefault((case, threads), {}).setdefault(solver, []).append(rate)
+        if len(p) > 4:
+            by_rep.setdefault((case, solver, p[4]), {})[threads] = rate
     print("%-12s %-8s %-16s %-16s %-10s %-18s %s" % ("case", "threads", "ours p-steps/s", "LIGGGHTS p-st/s", "ratio",
                                                       "ours whole-run", "runs"))
     for (case, threads), by in sorted(data.items()):
@@ -86,6 +89,20 @@ def speed(table):
         w = statistics.median(whole.get((case, threads), [float("nan")]))
         print("%-12s %-8d %-16.4g %-16.4g %-10.3g %-18.4g %d+%d (medians; p-steps/s over loop times)" %
               (case, threads, o, l, o / l, w, len(by.get("ours", [])), len(by.get("liggghts", []))))
+    cases = sorted(set(c for c, _ in data))
+    if by_rep:
+        print()
+        print("%-12s %-9s %-34s %s" % ("case", "solver", "2-thread efficiency, paired reps", "of the medians"))
+    for case in cases if by_rep else []:
+        for solver in ("ours", "liggghts"):
+            eff = [r[2] / (2 * r[1]) for (c, s, _), r in sorted(by_rep.items()) if c == case and s == solver
+                   and 1 in r and 2 in r]
+            if not eff:
+                continue
+            one, two = data.get((case, 1), {}).get(solver), data.get((case, 2), {}).get(solver)
+            of_medians = statistics.median(two) / (2 * statistics.median(one)) if one and two else float("nan")
+            paired = "%.3f median (%.3f-%.3f), %d reps" % (statistics.median(eff), min(eff), max(eff), len(eff))
+            print("%-12s %-9s %-34s %.3f" % (case, solver, paired, of_medians))
 
 
 def liggghts_loop_time(log):

@@ -93,13 +93,15 @@ if [[ " $SECTIONS " == *" speed "* ]]; then
     d="$OUT/speed_$case"; rm -rf "$d"
     "$BUILD/dem-run" "$cf" "${SETS[@]}" --export-liggghts "$d" > /dev/null
     steps=$(awk '/end_step/ {print $3}' "$d/liggghts_export.txt"); n=$(awk '/particle_count/ {print $3}' "$d/liggghts_export.txt")
-    for t in 1 2; do
-      for r in $(seq "$REPS"); do
+    # The thread counts take turns within each repetition, so that a repetition's 1- and 2-thread runs are seconds
+    # apart and the 2-thread efficiency compares like with like on a machine whose speed drifts over minutes.
+    for r in $(seq "$REPS"); do
+      for t in 1 2; do
         "$BUILD/dem-run" "$cf" "${SETS[@]}" --threads $t --quiet --out "$OUT/speed_ours_${case}_${t}_$r.h5" > /dev/null
-        echo "$case ours $t $OUT/speed_ours_${case}_${t}_$r.h5" >> "$T"
+        echo "$case ours $t $OUT/speed_ours_${case}_${t}_$r.h5 $r" >> "$T"
         echo "$case ours $t $($HELP summary "$OUT/speed_ours_${case}_${t}_$r.h5" | tr -d "{}',")" >&2
         run_liggghts "$d" $t
-        echo "$case liggghts $t wall:$($HELP looptime "$d/log.liggghts"):$n:$steps" >> "$T"
+        echo "$case liggghts $t wall:$($HELP looptime "$d/log.liggghts"):$n:$steps $r" >> "$T"
       done
     done
   done
