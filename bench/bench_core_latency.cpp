@@ -1,7 +1,10 @@
 /// What it costs to move data between two cores on this machine, part of the cost of the solver's second thread:
 /// - the one-way latency of a cache line passed between two threads pinned to two CPUs (a flag ping-pong);
 /// - an OpenMP barrier of 2 threads inside one parallel region;
-/// - entering and leaving an empty parallel region of 2 threads (the fork and join of every time step).
+/// - entering and leaving an empty parallel region of 2 threads (the fork and join of every time step);
+/// - lockstep: two threads doing equal, private work (nothing shared) with a barrier after every step, against one
+///   thread doing the same steps alone: the 2-thread efficiency this machine allows a time-stepping code whose
+///   work is perfectly balanced and shares no data, at a step length like small's and medium10k's.
 /// Prints medians and ranges over several repetitions. Not a test: the figures depend on the machine.
 #include <omp.h>
 #include <pthread.h>
@@ -86,6 +89,56 @@ double region_ns(long count) {
   return std::chrono::duration<double>(Clock::now() - t0).count() / static_cast<double>(count) * 1e9;
 }
 
+/// Private work: multiply-adds over an array the thread owns, `passes` times; returns a value so that the compiler
+/// keeps it.
+double private_work(std::vector<double>& a, long passes) {
+  double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  for (long p = 0; p < passes; ++p)
+    for (std::size_t i = 0; i + 3 < a.size(); i += 4) {
+      s0 = s0 * 0.999 + a[i];
+      s1 = s1 * 0.999 + a[i + 1];
+      s2 = s2 * 0.999 + a[i + 2];
+      s3 = s3 * 0.999 + a[i + 3];
+    }
+  return (s0 + s1) + (s2 + s3);
+}
+
+struct Lockstep {
+  double alone_us, pair_us, busy_us[2];  // per step
+};
+
+/// `steps` steps of `passes` of private work: by one thread alone, then by two threads with a barrier each step.
+Lockstep lockstep(std::size_t words, long passes, long steps) {
+  Lockstep r{};
+  volatile double sink = 0;
+  {
+    std::vector<double> a(words, 1.0);
+    const auto t0 = Clock::now();
+    for (long k = 0; k < steps; ++k) sink = sink + private_work(a, passes);
+    r.alone_us = std::chrono::duration<double>(Clock::now() - t0).count() / static_cast<double>(steps) * 1e6;
+  }
+#pragma omp parallel num_threads(2)
+  {
+    const int t = omp_get_thread_num();
+    std::vector<double> a(words, 1.0);  // allocated and first touched by its thread
+    double busy = 0, local = 0;
+#pragma omp barrier
+    const auto t0 = Clock::now();
+    for (long k = 0; k < steps; ++k) {
+      const auto b0 = Clock::now();
+      local += private_work(a, passes);
+      busy += std::chrono::duration<double>(Clock::now() - b0).count();
+#pragma omp barrier
+    }
+    const double total = std::chrono::duration<double>(Clock::now() - t0).count();
+    r.busy_us[t] = busy / static_cast<double>(steps) * 1e6;
+    if (t == 0) r.pair_us = total / static_cast<double>(steps) * 1e6;
+#pragma omp critical
+    sink = sink + local;
+  }
+  return r;
+}
+
 void report(const char* what, std::vector<double> v) {
   const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
   std::printf("| %s | %.0f | %.0f-%.0f |\n", what, dd::bench::median(v), *lo, *hi);
@@ -97,10 +150,12 @@ int main(int argc, char** argv) {
   CLI::App app{"Core-to-core latency, OpenMP barrier and parallel-region cost on 2 CPUs"};
   int reps = 7, cpu_a = 0, cpu_b = 1;
   long trips = 1'000'000, barriers = 200'000, regions = 100'000;
+  double work_kib = 32;
   app.add_option("--reps", reps, "repetitions of each measurement")->check(CLI::Range(1, 1000));
   app.add_option("--cpu-a", cpu_a, "first CPU of the ping-pong")->check(CLI::NonNegativeNumber);
   app.add_option("--cpu-b", cpu_b, "second CPU of the ping-pong")->check(CLI::NonNegativeNumber);
   app.add_option("--trips", trips, "round trips per repetition")->check(CLI::Range(1000L, 1'000'000'000L));
+  app.add_option("--work-kib", work_kib, "lockstep: each thread's private array, KiB")->check(CLI::Range(1.0, 1e7));
   CLI11_PARSE(app, argc, argv);
   cpu_set_t allowed;
   sched_getaffinity(0, sizeof allowed, &allowed);
@@ -124,5 +179,34 @@ int main(int argc, char** argv) {
   report("cache line, one way between the two CPUs", lat);
   report("OpenMP barrier, 2 threads", bar);
   report("empty parallel region, 2 threads (fork and join)", reg);
+
+  // Lockstep at two step lengths, calibrated on this machine to about 50 and 500 us of work alone.
+  const auto words = static_cast<std::size_t>(work_kib * 1024 / sizeof(double));
+  std::printf("\nlockstep: equal private work on 2 threads (%.0f KiB each), a barrier each step, against 1 thread "
+              "alone (%d repetitions)\n\n", work_kib, reps);
+  std::printf("| step alone, us | steps | 2 threads, us/step | efficiency: median (range) | busy thread 0 / 1, us/step "
+              "|\n|---|---|---|---|---|\n");
+  std::vector<double> a(words, 1.0);
+  const auto c0 = Clock::now();
+  volatile double sink = private_work(a, 20);
+  const double pass_us = std::chrono::duration<double>(Clock::now() - c0).count() / 20 * 1e6;
+  (void)sink;
+  for (double target_us : {50.0, 500.0}) {
+    const long passes = std::max(1L, static_cast<long>(target_us / pass_us));
+    const long steps = static_cast<long>(2e6 / target_us);  // about 2 s of work alone per repetition
+    std::vector<double> alone, pair, eff, b0, b1;
+    for (int r = 0; r < reps; ++r) {
+      const Lockstep l = lockstep(words, passes, steps);
+      alone.push_back(l.alone_us);
+      pair.push_back(l.pair_us);
+      eff.push_back(l.alone_us / l.pair_us);
+      b0.push_back(l.busy_us[0]);
+      b1.push_back(l.busy_us[1]);
+    }
+    const auto [lo, hi] = std::minmax_element(eff.begin(), eff.end());
+    using dd::bench::median;
+    std::printf("| %.0f | %ld | %.1f | %.3f (%.3f-%.3f) | %.1f / %.1f |\n", median(alone), steps, median(pair),
+                median(eff), *lo, *hi, median(b0), median(b1));
+  }
   return 0;
 }

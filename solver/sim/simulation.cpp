@@ -593,8 +593,8 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
       Vec3 f_low, t_low;
       bool any = false;
       for (int t = 0; t < tid; ++t) {
-        if (i < nlist_.thread_rows[static_cast<std::size_t>(t) + 1] || i >= nlist_.thread_hi[static_cast<std::size_t>(t)])
-          continue;
+        const auto u = static_cast<std::size_t>(t);
+        if (i < nlist_.thread_rows[u + 1] || i >= nlist_.thread_hi[u]) continue;
         if (any) {
           f_low += thread_f_[t][i];
           t_low += thread_t_[t][i];
