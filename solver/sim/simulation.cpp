@@ -150,51 +150,38 @@ void Simulation::build_wall_candidates(bool set_ref) {
   }
 }
 
-void Simulation::step() {
-  // Half kick and drift, then the forces with the second half kick; a rebuild, when due, goes in between.
-  if (!compute_forces(true, true)) {
-    rebuild();
-    compute_forces(true);
-  }
-  time_s_ += setup_.dt_s;
-  ++steps_;
-}
+void Simulation::step() { run_steps(1); }
 
 std::int64_t Simulation::run_steps(std::int64_t n, double overlap_limit) {
   overlap_step_ = -1;
   std::int64_t done = 0;
-  while (done < n) {
-    // Full steps in one parallel region, until n, a due rebuild or an overlap above the limit; each step's
-    // arithmetic is that of step(), so the trajectory is the same bit for bit.
-    const std::int64_t k = advance(true, true, n - done, overlap_limit);
+  // The clock of k steps completed by the last advance(), and the first step over the limit among them.
+  auto count_steps = [&](std::int64_t k) {
     for (std::int64_t s = 0; s < k; ++s) {
       time_s_ += setup_.dt_s;
       ++steps_;
-      if (s == overlap_step_in_call_) {
+      if (s == overlap_step_in_call_ && overlap_step_ < 0) {
         overlap_step_ = steps_;
         overlap_time_s_ = time_s_;
         overlap_fraction_ = overlap_in_call_;
       }
     }
     done += k;
-    if (drift_pending_) {  // the step after the last completed one has drifted: finish it as step() does
+  };
+  while (done < n) {
+    // Half kick, drift, forces and second half kick of each step, in one parallel region until n steps, a due
+    // rebuild or an overlap above the limit.
+    count_steps(advance(true, true, n - done, overlap_limit));
+    if (drift_pending_) {  // the next step has drifted: its rebuild, when due, then its forces and kick
       if (rebuild_pending_) rebuild();
-      compute_forces(true);
-      time_s_ += setup_.dt_s;
-      ++steps_;
-      ++done;
-      if (overlap_step_ < 0 && max_overlap_fraction_ > overlap_limit) {
-        overlap_step_ = steps_;
-        overlap_time_s_ = time_s_;
-        overlap_fraction_ = max_overlap_fraction_;
-      }
+      count_steps(advance(true, false, 1, overlap_limit));
     }
     if (overlap_step_ >= 0) break;
   }
   return done;
 }
 
-bool Simulation::compute_forces(bool kick, bool drift) { return advance(kick, drift, 1, kNoOverlapLimit) == 1; }
+void Simulation::compute_forces() { advance(false, false, 1, kNoOverlapLimit); }
 
 std::int64_t Simulation::advance(bool kick, bool drift, std::int64_t steps, double overlap_limit) {
   std::int64_t done = 0;
@@ -320,10 +307,8 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
   // need no reset. Each thread's overlap of step s goes to ov_slot[].v[s & 1]: a step fills its own while the
   // threads still read the previous one's (see the loop).
   int need_rebuild = 0;
-  struct alignas(64) OverlapSlot {
-    double v[2];  // largest overlap / radius of the thread's contacts in the step
-  };
-  std::vector<OverlapSlot> ov_slot(static_cast<std::size_t>(nt));
+  std::vector<OverlapSlot>& ov_slot = thread_overlap_;
+  ov_slot.resize(static_cast<std::size_t>(nt));
   std::int64_t completed = 0;  // steps with forces and kick done (written by thread 0)
   bool stopped_after_drift = false;
   std::int64_t violation_step = -1;
@@ -589,20 +574,16 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
 #pragma omp barrier
     // Per particle: the other threads' partial sums, then the walls, then (in step()) the second half kick.
     auto reduce_threads = [&](std::size_t i) {
-      // The lower threads' buffers in thread order, then this thread's own sum (see the pair loop).
-      Vec3 f_low, t_low;
+      // The lower threads' buffers in thread order, then this thread's own sum (see the pair loop). Starting the sum
+      // at +0 changes no bits: a buffer's sums start at +0 too, so they are never -0.
+      Vec3 f_low = Vec3::Zero(), t_low = Vec3::Zero();
       bool any = false;
       for (int t = 0; t < tid; ++t) {
         const auto u = static_cast<std::size_t>(t);
         if (i < nlist_.thread_rows[u + 1] || i >= nlist_.thread_hi[u]) continue;
-        if (any) {
-          f_low += thread_f_[t][i];
-          t_low += thread_t_[t][i];
-        } else {
-          f_low = thread_f_[t][i];
-          t_low = thread_t_[t][i];
-          any = true;
-        }
+        f_low += thread_f_[t][i];
+        t_low += thread_t_[t][i];
+        any = true;
       }
       if (any) {
         p_.f[i] = f_low + p_.f[i];

@@ -95,12 +95,11 @@ class Simulation {
   void rebuild();
   /// `set_ref`: also x_ref_ = x and the packed positions (a rebuild); a restored checkpoint keeps its x_ref_.
   void build_wall_candidates(bool set_ref);
-  /// `kick`: also the second half kick of step() (v += (F/m + g) dt/2, w += T/I dt/2), done per particle.
-  /// `drift`: first step()'s first half kick and drift in the same parallel region (one fork and join per step);
-  /// returns false, with no forces computed, when a particle moved far enough to need a list rebuild first.
-  bool compute_forces(bool kick = false, bool drift = false);
-  /// Up to `steps` steps of compute_forces(kick, drift) in one parallel region (steps > 1: full steps, kick and
-  /// drift). Stops after the drift of a step that needs a rebuild, or that follows a step whose overlap exceeded
+  /// The forces of the current state, without kick or drift.
+  void compute_forces();
+  /// Up to `steps` steps in one parallel region: `drift`, a step's first half kick and drift; then the forces;
+  /// `kick`, its second half kick (v += (F/m + g) dt/2, w += T/I dt/2), per particle. Several steps need both.
+  /// Stops after the drift of a step that needs a rebuild, or that follows a step whose overlap exceeded
   /// `overlap_limit` (drift_pending_ set; rebuild_pending_ when a rebuild is due). Returns the completed steps.
   std::int64_t advance(bool kick, bool drift, std::int64_t steps, double overlap_limit);
   template <RollingModel R, CohesionModel C, bool Capillary>
@@ -142,6 +141,12 @@ class Simulation {
   std::vector<std::vector<std::int32_t>> wall_part_;  ///< per-thread parts of wall_candidates_ (kept storage)
   std::vector<std::vector<Vec3>> thread_f_, thread_t_;
   std::vector<contact::ContactBatch> thread_batch_;  ///< scratch of the batched pair loop, one per thread
+  /// Per thread, padded apart: the largest overlap / radius of its contacts in a step, two steps at a time (a step
+  /// fills its own while the threads still read the previous one's).
+  struct alignas(64) OverlapSlot {
+    double v[2];
+  };
+  std::vector<OverlapSlot> thread_overlap_;
   std::vector<std::vector<Vec3>> thread_wall_f_;
   std::vector<Vec3> wall_force_;
   double time_s_ = 0.0;
