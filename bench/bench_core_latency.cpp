@@ -232,6 +232,9 @@ int main(int argc, char** argv) {
   app.add_option("--cpu-b", cpu_b, "second CPU of the ping-pong")->check(CLI::NonNegativeNumber);
   app.add_option("--trips", trips, "round trips per repetition")->check(CLI::Range(1000L, 1'000'000'000L));
   app.add_option("--work-kib", work_kib, "lockstep: each thread's private array, KiB")->check(CLI::Range(1.0, 1e7));
+  std::vector<double> step_us{50, 500};
+  app.add_option("--step-us", step_us, "lockstep: one thread's work a step, us (small's 2-thread step: about 35)")
+      ->check(CLI::Range(1.0, 1e5));
   std::vector<std::size_t> crossing_lines{0, 64, 128, 256, 512};
   app.add_option("--crossing-lines", crossing_lines, "lockstep with crossing lines: lines each way, the first 0")
       ->check(CLI::Range(std::size_t{0}, std::size_t{1} << 20));
@@ -263,7 +266,7 @@ int main(int argc, char** argv) {
   report("OpenMP barrier, 2 threads", bar);
   report("empty parallel region, 2 threads (fork and join)", reg);
 
-  // Lockstep at two step lengths, calibrated on this machine to about 50 and 500 us of work alone.
+  // Lockstep at the step lengths asked for (default about 50 and 500 us of one thread's work), calibrated here.
   const auto words = static_cast<std::size_t>(work_kib * 1024 / sizeof(double));
   std::printf("\nlockstep: equal private work on 2 threads (%.0f KiB each), a barrier each step, against 1 thread "
               "alone (%d repetitions)\n\n", work_kib, reps);
@@ -274,7 +277,7 @@ int main(int argc, char** argv) {
   volatile double sink = private_work(a, 20);
   const double pass_us = std::chrono::duration<double>(Clock::now() - c0).count() / 20 * 1e6;
   (void)sink;
-  for (double target_us : {50.0, 500.0}) {
+  for (double target_us : step_us) {
     const long passes = std::max(1L, static_cast<long>(target_us / pass_us));
     const long steps = static_cast<long>(2e6 / target_us);  // about 2 s of work alone per repetition
     std::vector<double> alone, pair, eff, b0, b1;
@@ -297,7 +300,7 @@ int main(int argc, char** argv) {
               "second phase and back in the third, each crossing twice a step (%d repetitions)\n\n", reps);
   std::printf("| step alone, us | lines each way | 2 threads, us/step | efficiency: median (range) | extra us/step "
               "against no lines | ns per crossing |\n|---|---|---|---|---|---|\n");
-  for (double target_us : {50.0, 500.0}) {
+  for (double target_us : step_us) {
     const long passes = std::max(1L, static_cast<long>(target_us / 3 / pass_us));
     const long steps = static_cast<long>(0.5e6 / target_us);  // about 0.5 s of work alone per repetition
     double pair_without = 0;
