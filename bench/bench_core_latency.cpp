@@ -114,6 +114,12 @@ struct Lockstep {
   double alone_us, pair_us, busy_us[2];  // per step
 };
 
+/// Thread t's share of a lockstep result: its busy time and (thread 0) the time of a step, us.
+void record(Lockstep& r, int t, double busy_s, double total_s, long steps) {
+  r.busy_us[t] = busy_s / static_cast<double>(steps) * 1e6;
+  if (t == 0) r.pair_us = total_s / static_cast<double>(steps) * 1e6;
+}
+
 /// `steps` steps of `passes` of private work: by one thread alone, then by two threads with a barrier each step.
 Lockstep lockstep(std::size_t words, long passes, long steps) {
   Lockstep r{};
@@ -137,9 +143,7 @@ Lockstep lockstep(std::size_t words, long passes, long steps) {
       busy += std::chrono::duration<double>(Clock::now() - b0).count();
 #pragma omp barrier
     }
-    const double total = std::chrono::duration<double>(Clock::now() - t0).count();
-    r.busy_us[t] = busy / static_cast<double>(steps) * 1e6;
-    if (t == 0) r.pair_us = total / static_cast<double>(steps) * 1e6;
+    record(r, t, busy, std::chrono::duration<double>(Clock::now() - t0).count(), steps);
 #pragma omp critical
     sink = sink + local;
   }
@@ -206,9 +210,7 @@ Lockstep lockstep_crossing(std::size_t words, long passes, long steps, std::size
       if (t == 1) local += read(y, lines_each_way);
       busy += std::chrono::duration<double>(Clock::now() - b0).count();
     }
-    const double total = std::chrono::duration<double>(Clock::now() - t0).count();
-    r.busy_us[t] = busy / static_cast<double>(steps) * 1e6;
-    if (t == 0) r.pair_us = total / static_cast<double>(steps) * 1e6;
+    record(r, t, busy, std::chrono::duration<double>(Clock::now() - t0).count(), steps);
 #pragma omp critical
     sink = sink + local;
   }
