@@ -27,7 +27,8 @@ for case in ${CASES:-small medium10k}; do
     "$BUILD/dem-run" "$cf" "${SETS[@]}" --threads "$1" --quiet --out "$OUT/${case}_$2.h5" > "$OUT/$2.txt" 2>&1
   }
   echo; echo "## $case: loop seconds"
-  echo "| round | 1 thread alone | two 1-thread copies at once | slower copy / alone | bound: alone / slower copy | 2 threads | 2-thread efficiency |"
+  echo -n "| round | 1 thread alone | two 1-thread copies at once | slower copy / alone | bound: alone / slower copy "
+  echo "| 2 threads | 2-thread efficiency |"
   echo "|---|---|---|---|---|---|---|"
   rows=()
   for r in $(seq "$REPS"); do
@@ -36,12 +37,14 @@ for case in ${CASES:-small medium10k}; do
     run 1 copy_b
     wait "$pid"
     run 2 two
-    a=$(loop_s "$OUT/alone.txt"); ca=$(loop_s "$OUT/copy_a.txt"); cb=$(loop_s "$OUT/copy_b.txt"); t2=$(loop_s "$OUT/two.txt")
+    a=$(loop_s "$OUT/alone.txt"); ca=$(loop_s "$OUT/copy_a.txt"); cb=$(loop_s "$OUT/copy_b.txt")
+    t2=$(loop_s "$OUT/two.txt")
     [ -n "$a" ] && [ -n "$ca" ] && [ -n "$cb" ] && [ -n "$t2" ] || { echo "a run failed: see $OUT/*.txt"; exit 1; }
     row=$(awk -v r="$r" -v a="$a" -v ca="$ca" -v cb="$cb" -v t2="$t2" 'BEGIN { s = (ca > cb ? ca : cb);
       printf "%d %.2f %.2f %.2f %.3f %.3f %.2f %.3f", r, a, ca, cb, s / a, a / s, t2, a / (2 * t2) }')
     rows+=("$row")
-    echo "$row" | awk '{printf "| %d | %.2f | %.2f / %.2f | %.3f | %.3f | %.2f | %.3f |\n", $1, $2, $3, $4, $5, $6, $7, $8}'
+    echo "$row" | awk '{printf "| %d | %.2f | %.2f / %.2f | %.3f | %.3f | %.2f | %.3f |\n",
+                              $1, $2, $3, $4, $5, $6, $7, $8}'
   done
   printf '%s\n' "${rows[@]}" | /usr/bin/python3 -c '
 import statistics as st, sys
