@@ -9,7 +9,9 @@ ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${BUILD:-$ROOT/build}
 OUT=${OUT:-/tmp/dd_concurrent_runs}
 REPS=${REPS:-5}
+[[ "$REPS" =~ ^[1-9][0-9]*$ ]] || { echo "REPS=$REPS: a whole number of rounds >= 1"; exit 2; }
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-ACTIVE}
+source "$ROOT/bench/speed_case.sh"
 mkdir -p "$OUT"
 [ -x "$BUILD/dem-run" ] || { echo "build first: cmake -S . -B build && make -C build -j2"; exit 2; }
 [ "$(nproc)" -ge 2 ] || { echo "needs 2 CPUs, this machine has $(nproc)"; exit 2; }
@@ -17,12 +19,8 @@ echo "# concurrent_runs: $(date -u +%FT%TZ) on $(nproc) cores, OMP_WAIT_POLICY=$
 
 loop_s() { sed -n 's/.*(loop \([0-9.]*\) s).*/\1/p' "$1"; }  # dem-run's summary line
 for case in ${CASES:-small medium10k}; do
-  cf=$ROOT/data/cases/small.toml; [ "$case" = medium10k ] && cf=$ROOT/bench/cases/medium10k.toml
-  pk="$OUT/packing_$case.h5"
-  [ -f "$pk" ] || "$BUILD/dem-run" "$cf" --threads 2 --quiet --set time.flow_time_s=0.001 \
-    --save-packing "$pk" --out "$OUT/packing_run_$case.h5" > /dev/null
-  SETS=(--set fill.packing_file=\"$pk\" --set fill.settle_min_time_s=0 --set fill.settle_max_time_s=0.05
-        --set fill.settle_ke_per_mass_j_kg=0 --set time.flow_time_s=0.15 --set 'output.snapshot_times_s=[]')
+  speed_case "$case"
+  cf=$SPEED_CF; SETS=("${SPEED_SETS[@]}")
   run() {  # threads tag
     "$BUILD/dem-run" "$cf" "${SETS[@]}" --threads "$1" --quiet --out "$OUT/${case}_$2.h5" > "$OUT/$2.txt" 2>&1
   }

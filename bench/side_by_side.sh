@@ -12,6 +12,7 @@ SEEDS=${SEEDS:-"1 2 3"}
 REPS=${REPS:-3}
 PY=/usr/bin/python3
 HELP="$PY $ROOT/bench/side_by_side.py"
+source "$ROOT/bench/speed_case.sh"
 LIGGGHTS=${LIGGGHTS:-$(command -v liggghts || true)}
 SMALL=$ROOT/data/cases/small.toml
 mkdir -p "$OUT"
@@ -84,12 +85,8 @@ if [[ " $SECTIONS " == *" speed "* ]]; then
   echo; echo "## 3. Speed: settled packing -> 0.05 s closed + 0.15 s flow, identical start in both; medians of $REPS"
   T="$OUT/speed.txt"; : > "$T"
   for case in ${CASES:-small medium10k}; do
-    cf=$SMALL; [ $case = medium10k ] && cf=$ROOT/bench/cases/medium10k.toml
-    pk="$OUT/packing_$case.h5"
-    [ -f "$pk" ] || "$BUILD/dem-run" "$cf" --threads 2 --quiet --set time.flow_time_s=0.001 \
-      --save-packing "$pk" --out "$OUT/packing_run_$case.h5" > /dev/null
-    SETS=(--set fill.packing_file=\"$pk\" --set fill.settle_min_time_s=0 --set fill.settle_max_time_s=0.05
-          --set time.flow_time_s=0.15 --set 'output.snapshot_times_s=[]' "${FIXED[@]}")
+    speed_case "$case"
+    cf=$SPEED_CF; SETS=("${SPEED_SETS[@]}")
     d="$OUT/speed_$case"; rm -rf "$d"
     "$BUILD/dem-run" "$cf" "${SETS[@]}" --export-liggghts "$d" > /dev/null
     steps=$(awk '/end_step/ {print $3}' "$d/liggghts_export.txt"); n=$(awk '/particle_count/ {print $3}' "$d/liggghts_export.txt")
