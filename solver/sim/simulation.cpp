@@ -32,7 +32,6 @@ Simulation Simulation::from_state(SimulationSetup setup, std::istream& in) {
   s.load_state(in);
   s.init();
   s.build_wall_candidates(false);  // a function of x_ref_ and the skin, exactly as at the last rebuild
-  s.set_xr();
   return s;
 }
 
@@ -77,17 +76,8 @@ void Simulation::set_wall_active(int wall, bool active) {
 void Simulation::rebuild() {
   rebuild_neighbor_list(p_, nlist_, cell_size_m_, setup_.domain, pair_reach_m_, setup_.threads, setup_.capillary.on,
                         &nscratch_);
-  build_wall_candidates(true);  // also x_ref_ = x and the packed positions
+  build_wall_candidates(true);  // also x_ref_ = x
   ++rebuilds_;
-}
-
-void Simulation::set_xr() {
-  xr_.resize(p_.size());
-  vm_.resize(p_.size());
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    xr_[i] = packed(i);
-    vm_[i] = packed_motion(i);
-  }
 }
 
 void Simulation::build_wall_candidates(bool set_ref) {
@@ -96,11 +86,9 @@ void Simulation::build_wall_candidates(bool set_ref) {
   const int nt = setup_.threads;
   wall_offsets_.resize(n + 1);
   wall_offsets_[0] = 0;
-  if (set_ref) {
-    x_ref_.resize(n);
-    xr_.resize(n);
-    vm_.resize(n);
-  }
+  if (set_ref) x_ref_.resize(n);
+  xr_.resize(n);  // filled by each advance()
+  vm_.resize(n);
   // Contiguous blocks of particles per thread, concatenated in order: the same CSR as a serial pass.
   auto& part = wall_part_;
   part.resize(static_cast<std::size_t>(nt));
@@ -115,11 +103,7 @@ void Simulation::build_wall_candidates(bool set_ref) {
     std::vector<std::int32_t> cand = std::move(part[t]);
     cand.clear();
     for (std::size_t i = lo; i < hi; ++i) {
-      if (set_ref) {
-        x_ref_[i] = p_.x[i];
-        xr_[i] = packed(i);
-        vm_[i] = packed_motion(i);
-      }
+      if (set_ref) x_ref_[i] = p_.x[i];
       const std::size_t first = cand.size();
       // A wall farther than r + skin/2 now cannot be touched before the next rebuild; r + skin leaves margin.
       const double reach = p_.radius[i] + setup_.skin_m;
@@ -198,8 +182,8 @@ std::int64_t Simulation::advance(bool kick, bool drift, std::int64_t steps, doub
 /// the slot of a touching contact (a new one gets fresh history), or -1 when not touching (its slot is cleared).
 /// `d` and `dist2` return the vector from the closest point to the centre and its squared length.
 inline int Simulation::wall_contact_slot(std::size_t i, std::size_t wi, Vec3& d, double& dist2) {
-  const double r = p_.radius[i];
-  const Vec3& xi = p_.x[i];
+  const double r = xr_[i].r;
+  const Vec3 xi = packed_position(i);
   WallSlots& slots = p_.wall_contacts[i];
   const auto& walls = setup_.walls;
   const RectWall& w = walls[wi];
@@ -262,7 +246,7 @@ void Simulation::wall_forces_impl(std::size_t i, int thread, Vec3& f, Vec3& t, d
     geo.lever_j = 0.0;
     geo.cohesion_area = contact::wall_cohesion_area<C>(dist, r);
     geo.rolling_inertia = contact::rolling_inertia_wall(p_.mass[i], r);
-    const ContactMotion mo{p_.v[i], p_.w[i], Vec3::Zero()};
+    const ContactMotion mo{packed_velocity(i), packed_omega(i), Vec3::Zero()};
     const auto res = contact::evaluate_contact<R, C>(pc, geo, mo, slots[slot].history, setup_.dt_s,
                                                      setup_.cohesion_reduces_limits);
     f += res.force_i;
@@ -287,20 +271,31 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
   bool use_wall_batch = use_batch;
   for (const auto& wm : setup_.wall_materials) use_wall_batch = use_wall_batch && contact::batch_supported(R, wm, false);
   if (use_batch && thread_batch_.size() != static_cast<std::size_t>(nt)) thread_batch_.resize(static_cast<std::size_t>(nt));
-  // v += (F/m + g) dt/2, w += T (dt/2 / I), component by component as Eigen forms them (written out: Eigen's
-  // 3-vector expressions were not inlined here).
-  auto kick_half = [&](std::size_t i) {
-    double* v = p_.v[i].data();
-    double* w = p_.w[i].data();
+  // `halves` (1 or 2) half kicks v += (F/m + g) dt/2, w += T (dt/2 / I) in a row with the same forces, component by
+  // component as Eigen forms them (written out: Eigen's 3-vector expressions were not inlined here). Two in a row
+  // give the same bits as two separate calls; the increments are formed once and the velocities stay in registers.
+  auto kick_half = [&](std::size_t i, int halves = 1) {
+    PairMotion& mo = vm_[i];
     const double* f = p_.f[i].data();
     const double* t = p_.t[i].data();
-    const double im = p_.inv_mass[i], c = p_.inv_inertia[i] * half;
-    v[0] += (f[0] * im + g.x()) * half;
-    v[1] += (f[1] * im + g.y()) * half;
-    v[2] += (f[2] * im + g.z()) * half;
-    w[0] += t[0] * c;
-    w[1] += t[1] * c;
-    w[2] += t[2] * c;
+    const double im = p_.inv_mass[i], c = mo.inv_inertia * half;
+    const double ax = (f[0] * im + g.x()) * half, ay = (f[1] * im + g.y()) * half, az = (f[2] * im + g.z()) * half;
+    const double bx = t[0] * c, by = t[1] * c, bz = t[2] * c;
+    double vx = mo.vx, vy = mo.vy, vz = mo.vz, wx = mo.wx, wy = mo.wy, wz = mo.wz;
+    for (int h = 0; h < halves; ++h) {
+      vx += ax;
+      vy += ay;
+      vz += az;
+      wx += bx;
+      wy += by;
+      wz += bz;
+    }
+    mo.vx = vx;
+    mo.vy = vy;
+    mo.vz = vz;
+    mo.wx = wx;
+    mo.wy = wy;
+    mo.wz = wz;
   };
   const double trigger = 0.25 * setup_.skin_m * setup_.skin_m;  // (skin/2)^2
   // Shared by the team. A flag is set only by the step that ends the call (a rebuild is due), so the steps before it
@@ -340,23 +335,34 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
     const int tid = omp_get_thread_num();
     std::size_t own_lo, own_hi;
     rows_of(static_cast<std::size_t>(tid), own_lo, own_hi);
+    // Inside the call the packed copies are the state (position in xr_, velocities in vm_: one copy for the drift to
+    // stream instead of two); the particle arrays are the state between calls, so they are read here and written
+    // back at the end. Without a drift the pair walk follows at once and reads other threads' rows: hence the barrier.
+    for (std::size_t i = own_lo; i < own_hi; ++i) {
+      xr_[i] = packed(i);
+      vm_[i] = packed_motion(i);
+    }
+    if (!drift) {
+#pragma omp barrier
+    }
     for (std::int64_t step = 0; step < steps; ++step) {  // (the body keeps the indentation of a single step)
     double max_ov = 0.0;  // largest overlap / radius of this thread's contacts in the step
+    // The second half kick of every step but the call's last is deferred to the next step's drift, where it runs
+    // just before that step's first half kick: the same two additions in the same order (the forces do not change
+    // in between), so the same bits, and one pass over the velocities a step instead of two.
+    const bool kick_now = kick && step == steps - 1;
     if (drift) {
       // The particles' forces are read here for the last time, so each is cleared for the pair loop too.
       int moved_far = 0;
+      const bool deferred_kick = step > 0;  // steps > 1 implies kick
       for (std::size_t i = own_lo; i < own_hi; ++i) {
-        kick_half(i);
-        double* x = p_.x[i].data();
-        const double* v = p_.v[i].data();
+        kick_half(i, deferred_kick ? 2 : 1);
+        double* x = &xr_[i].x;
+        const double* v = &vm_[i].vx;
         const double* xr = x_ref_[i].data();
         x[0] += v[0] * dt;
         x[1] += v[1] * dt;
         x[2] += v[2] * dt;
-        xr_[i].x = x[0];
-        xr_[i].y = x[1];
-        xr_[i].z = x[2];
-        vm_[i] = packed_motion(i);  // after the half kick: the velocities the forces see
         p_.f[i] = Vec3::Zero();
         p_.t[i] = Vec3::Zero();
         const double ex = x[0] - xr[0], ey = x[1] - xr[1], ez = x[2] - xr[2];
@@ -511,11 +517,11 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
       if (count > 0) flush();
     } else
     for (std::size_t i = row_begin; i < row_end; ++i) {
-      const Vec3 xi = p_.x[i];
+      const Vec3 xi = packed_position(i);
       const double ri = p_.radius[i];
       for (auto k = nlist_.offsets[i]; k < nlist_.offsets[i + 1]; ++k) {
         const auto j = static_cast<std::size_t>(nlist_.neighbors[static_cast<std::size_t>(k)]);
-        const Vec3 dx = xi - p_.x[j];
+        const Vec3 dx = xi - packed_position(j);
         const double rj = p_.radius[j];
         const double rsum = ri + rj;
         const double dist2 = dx.squaredNorm();
@@ -554,7 +560,7 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
         geo.cohesion_area = contact::pair_cohesion_area<C>(dist, ri, rj, geo.delta, geo.r_eff);
         if constexpr (R == RollingModel::kEpsd)
           geo.rolling_inertia = contact::rolling_inertia(p_.mass[i], ri, p_.mass[j], rj);
-        const ContactMotion mo{p_.v[i] - p_.v[j], p_.w[i], p_.w[j]};
+        const ContactMotion mo{packed_velocity(i) - packed_velocity(j), packed_omega(i), packed_omega(j)};
         const auto res = contact::evaluate_contact<R, C>(pc, geo, mo, h, dt, reduce);
         if constexpr (Capillary) {
           const double fc =
@@ -572,7 +578,8 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
       }
     }
 #pragma omp barrier
-    // Per particle: the other threads' partial sums, then the walls, then (in step()) the second half kick.
+    // Per particle: the other threads' partial sums, then the walls, then (in the call's last step) the second half
+    // kick.
     auto reduce_threads = [&](std::size_t i) {
       // The lower threads' buffers in thread order, then this thread's own sum (see the pair loop). Starting the sum
       // at +0 changes no bits: a buffer's sums start at +0 too, so they are never -0.
@@ -639,12 +646,13 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
           B.dist2[c] = dist2;
           B.ri[c] = r;
           B.mi[c] = p_.mass[i];
-          B.vx[c] = p_.v[i].x();
-          B.vy[c] = p_.v[i].y();
-          B.vz[c] = p_.v[i].z();
-          B.wix[c] = p_.w[i].x();
-          B.wiy[c] = p_.w[i].y();
-          B.wiz[c] = p_.w[i].z();
+          const PairMotion& mo = vm_[i];
+          B.vx[c] = mo.vx;
+          B.vy[c] = mo.vy;
+          B.vz[c] = mo.vz;
+          B.wix[c] = mo.wx;
+          B.wiy[c] = mo.wy;
+          B.wiz[c] = mo.wz;
           B.sx[c] = h.shear.x();
           B.sy[c] = h.shear.y();
           B.sz[c] = h.shear.z();
@@ -660,23 +668,28 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
           B.w_coh[c] = wc.rolling_cohesion_weight;
           if (++count == contact::kBatch) flush();
         }
-        if (kick && count == 0) {  // every force up to particle i is complete
+        if (kick_now && count == 0) {  // every force up to particle i is complete
           for (; kicked <= i; ++kicked) kick_half(kicked);
         }
       }
       if (count > 0) flush();
-      if (kick)
+      if (kick_now)
         for (; kicked < hi; ++kicked) kick_half(kicked);
     } else {
       for (std::size_t i = own_lo; i < own_hi; ++i) {
         reduce_threads(i);
         if (wall_offsets_[i + 1] > wall_offsets_[i]) wall_forces_impl<R, C>(i, tid, p_.f[i], p_.t[i], max_ov);
-        if (kick) kick_half(i);
+        if (kick_now) kick_half(i);
       }
     }
     ov_slot[static_cast<std::size_t>(tid)].v[step & 1] = max_ov;
     if (tid == 0) completed = step + 1;
     }  // steps
+    for (std::size_t i = own_lo; i < own_hi; ++i) {
+      p_.x[i] = packed_position(i);
+      p_.v[i] = packed_velocity(i);
+      p_.w[i] = packed_omega(i);
+    }
   };
   if (nt == 1 && !omp_in_parallel()) {
     per_thread();

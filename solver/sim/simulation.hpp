@@ -93,7 +93,7 @@ class Simulation {
   Simulation(SimulationSetup setup, Particles particles, NoRefresh);
   void init();
   void rebuild();
-  /// `set_ref`: also x_ref_ = x and the packed positions (a rebuild); a restored checkpoint keeps its x_ref_.
+  /// `set_ref`: also x_ref_ = x (a rebuild); a restored checkpoint keeps its x_ref_. Sizes xr_ and vm_.
   void build_wall_candidates(bool set_ref);
   /// The forces of the current state, without kick or drift.
   void compute_forces();
@@ -117,7 +117,8 @@ class Simulation {
   double pair_reach_m_ = 0.0;
   std::vector<Vec3> x_ref_;  ///< positions at the last rebuild
   /// Position and radius packed per particle (one 32-byte load per partner in the pair walk instead of two
-  /// arrays); written by step()'s drift and by rebuild().
+  /// arrays). Within advance() this and vm_ hold the particles' position and velocities: copied from the particle
+  /// arrays at its start, integrated by the drift and the kicks, copied back at its end.
   struct alignas(32) PosRadius {
     double x, y, z, r;
   };
@@ -125,17 +126,19 @@ class Simulation {
   PosRadius packed(std::size_t i) const { return {p_.x[i].x(), p_.x[i].y(), p_.x[i].z(), p_.radius[i]}; }
   /// Velocity, mass and angular velocity packed per particle, one 64-byte line: what the pair walk reads of a
   /// touching partner (three arrays and up to five cache lines before; the partner's loads were its largest cost).
-  /// Written with xr_.
+  /// Written with xr_. The last slot holds the inverse moment of inertia for the kicks, which read the line anyway.
   struct alignas(64) PairMotion {
-    double vx, vy, vz, m, wx, wy, wz, unused;
+    double vx, vy, vz, m, wx, wy, wz, inv_inertia;
   };
   std::vector<PairMotion> vm_;
   PairMotion packed_motion(std::size_t i) const {
     const Vec3& v = p_.v[i];
     const Vec3& w = p_.w[i];
-    return {v.x(), v.y(), v.z(), p_.mass[i], w.x(), w.y(), w.z(), 0.0};
+    return {v.x(), v.y(), v.z(), p_.mass[i], w.x(), w.y(), w.z(), p_.inv_inertia[i]};
   }
-  void set_xr();  ///< xr_ and vm_ from the particle arrays
+  Vec3 packed_position(std::size_t i) const { return {xr_[i].x, xr_[i].y, xr_[i].z}; }
+  Vec3 packed_velocity(std::size_t i) const { return {vm_[i].vx, vm_[i].vy, vm_[i].vz}; }
+  Vec3 packed_omega(std::size_t i) const { return {vm_[i].wx, vm_[i].wy, vm_[i].wz}; }
   /// Walls within radius + skin of each particle at the last rebuild (CSR); only these are checked each step.
   std::vector<std::int32_t> wall_offsets_, wall_candidates_;
   std::vector<std::vector<std::int32_t>> wall_part_;  ///< per-thread parts of wall_candidates_ (kept storage)
