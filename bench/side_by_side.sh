@@ -2,7 +2,7 @@
 # Side by side with LIGGGHTS 3.8 (docs/liggghts.md): agreement (mass loss, flow/arching, AOR when dem-angles
 # exists) over seeds and two openings, rotational energy of a settled cohesive bed, speed at 1 and 2
 # threads/ranks, and the growth table of bench_solver. Needs Debian's liggghts, python3-h5py, python3-numpy,
-# python3-matplotlib (bench only). Usage: bash bench/side_by_side.sh   (env: SECTIONS, SEEDS, REPS, OUT, BUILD)
+# python3-matplotlib (bench only). Usage: bash bench/side_by_side.sh   (env: SECTIONS, SEEDS, REPS, OUT, BUILD, BIND)
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${BUILD:-$ROOT/build}
@@ -92,9 +92,14 @@ if [[ " $SECTIONS " == *" speed "* ]]; then
     steps=$(awk '/end_step/ {print $3}' "$d/liggghts_export.txt"); n=$(awk '/particle_count/ {print $3}' "$d/liggghts_export.txt")
     # The thread counts take turns within each repetition, so that a repetition's 1- and 2-thread runs are seconds
     # apart and the 2-thread efficiency compares like with like on a machine whose speed drifts over minutes.
+    # Threads bound one per core from core 0, as mpirun binds LIGGGHTS's ranks (to core for 2 ranks or fewer): the two
+    # vCPUs of the development VM differ in speed by up to 20 %, so an unbound 1-thread run compared itself with a
+    # LIGGGHTS rank on core 0 from either core (docs/liggghts.md, thirteenth session). BIND=0 leaves ours unbound.
+    BIND_ENV=(OMP_PLACES=cores OMP_PROC_BIND=close); [ "${BIND:-1}" = 0 ] && BIND_ENV=()
     for r in $(seq "$REPS"); do
       for t in 1 2; do
-        "$BUILD/dem-run" "$cf" "${SETS[@]}" --threads $t --quiet --out "$OUT/speed_ours_${case}_${t}_$r.h5" > /dev/null
+        env "${BIND_ENV[@]}" "$BUILD/dem-run" "$cf" "${SETS[@]}" --threads $t --quiet \
+          --out "$OUT/speed_ours_${case}_${t}_$r.h5" > /dev/null
         echo "$case ours $t $OUT/speed_ours_${case}_${t}_$r.h5 $r" >> "$T"
         echo "$case ours $t $($HELP summary "$OUT/speed_ours_${case}_${t}_$r.h5" | tr -d "{}',")" >&2
         run_liggghts "$d" $t
