@@ -1,6 +1,6 @@
 /// What it costs to move data between two cores on this machine, part of the cost of the solver's second thread:
 /// - the one-way latency of a cache line passed between two threads pinned to two CPUs (a flag ping-pong);
-/// - an OpenMP barrier of 2 threads inside one parallel region;
+/// - an OpenMP barrier of 2 threads inside one parallel region, and the solver's own (dd::TeamBarrier, spinning);
 /// - entering and leaving an empty parallel region of 2 threads (the fork and join of every time step);
 /// - lockstep: two threads doing equal, private work (nothing shared) with a barrier after every step, against one
 ///   thread doing the same steps alone: the 2-thread efficiency this machine allows a time-stepping code whose
@@ -26,6 +26,7 @@
 #include <CLI/CLI.hpp>
 
 #include "bench_common.hpp"
+#include "sim/team_barrier.hpp"
 
 namespace {
 
@@ -78,6 +79,22 @@ double barrier_ns(long count) {
     }
 #pragma omp master
     s = std::chrono::duration<double>(Clock::now() - t0).count();
+  }
+  return s / static_cast<double>(count) * 1e9;
+}
+
+/// The same with the barrier the solver's time step uses (sim/team_barrier.hpp), spinning whatever OMP_WAIT_POLICY.
+double team_barrier_ns(long count) {
+  double s = 0;
+  dd::TeamBarrier barrier(true);
+  barrier.reset(2);
+#pragma omp parallel num_threads(2)
+  {
+    const int t = omp_get_thread_num();
+    barrier.wait(t);
+    const auto t0 = Clock::now();
+    for (long i = 0; i < count; ++i) barrier.wait(t);
+    if (t == 0) s = std::chrono::duration<double>(Clock::now() - t0).count();
   }
   return s / static_cast<double>(count) * 1e9;
 }
@@ -253,12 +270,13 @@ int main(int argc, char** argv) {
                  "(%d of them)\n", cpu_a, cpu_b, CPU_COUNT(&allowed));
     return 1;
   }
-  std::vector<double> lat, bar, reg;
+  std::vector<double> lat, bar, team, reg;
   // The ping-pong first: with OMP_WAIT_POLICY=ACTIVE, OpenMP's idle threads spin after a region, and one sharing
   // cpu_b with the partner thread doubles the latency measured.
   for (int r = 0; r < reps; ++r) lat.push_back(one_way_ns(cpu_a, cpu_b, trips));
   for (int r = 0; r < reps; ++r) {
     bar.push_back(barrier_ns(barriers));
+    team.push_back(team_barrier_ns(barriers));
     reg.push_back(region_ns(regions));
   }
   std::printf("OMP_WAIT_POLICY=%s, %d repetitions, CPUs %d and %d\n\n", std::getenv("OMP_WAIT_POLICY") ?
@@ -266,6 +284,7 @@ int main(int argc, char** argv) {
   std::printf("| what | median, ns | range, ns |\n|---|---|---|\n");
   report("cache line, one way between the two CPUs", lat);
   report("OpenMP barrier, 2 threads", bar);
+  report("dd::TeamBarrier (the solver's time step), 2 threads", team);
   report("empty parallel region, 2 threads (fork and join)", reg);
 
   // Lockstep at the step lengths asked for (default about 50 and 500 us of one thread's work), calibrated here.

@@ -323,10 +323,13 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
     }
   };
   // The body of one thread. With one thread it is called directly: even a one-thread parallel region costs about
-  // 2 us to enter and leave (libgomp, this machine), 3 % of a step of small.toml's speed case. The omp barrier, flush
-  // and atomic inside are then orphaned constructs of a team of one, as the standard allows; not so inside another
-  // team's region (a caller's own OpenMP threads), where the barrier would bind to that team, so there the region
-  // is kept.
+  // 2 us to enter and leave (libgomp, this machine), 3 % of a step of small.toml's speed case. The barriers (a
+  // team of one does not wait) and the omp atomic inside are then orphaned constructs of a team of one, as the
+  // standard allows; not so inside another team's region (a caller's own OpenMP threads), where an OpenMP barrier
+  // would bind to that team, so there the region is kept.
+  //
+  // The barriers are barrier_'s (sim/team_barrier.hpp): the OpenMP barrier cost 1.6 us on this machine, a tenth of
+  // a 2-thread step of small.toml's speed case for the two of a step.
   //
   // `steps` > 1 holds the region over that many steps (one fork and join instead of one a step; rebuilds and the
   // run's bookkeeping happen outside it). A step needs no barrier at its end: the next one's drift writes only the
@@ -342,9 +345,7 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
       xr_[i] = packed(i);
       vm_[i] = packed_motion(i);
     }
-    if (!drift) {
-#pragma omp barrier
-    }
+    if (!drift) barrier_.wait(tid);
     for (std::int64_t step = 0; step < steps; ++step) {  // (the body keeps the indentation of a single step)
     double max_ov = 0.0;  // largest overlap / radius of this thread's contacts in the step
     // The second half kick of every step but the call's last is deferred to the next step's drift, where it runs
@@ -372,8 +373,8 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
 #pragma omp atomic write
         need_rebuild = 1;
       }
-#pragma omp barrier
-    }  // after the barrier (which flushes): all positions new, need_rebuild the same in every thread
+      barrier_.wait(tid);
+    }  // after the barrier: all positions new, need_rebuild the same in every thread
     // Also complete after it: every thread's overlap of the previous step, so all threads take the same decision.
     bool stop = need_rebuild != 0;
     if (step > 0 && overlap_limit < kNoOverlapLimit) {
@@ -577,7 +578,7 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
         max_ov = std::max(max_ov, geo.delta / std::min(ri, rj));
       }
     }
-#pragma omp barrier
+    barrier_.wait(tid);
     // Per particle: the other threads' partial sums, then the walls, then (in the call's last step) the second half
     // kick.
     auto reduce_threads = [&](std::size_t i) {
@@ -691,6 +692,7 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
       p_.w[i] = packed_omega(i);
     }
   };
+  barrier_.reset(nt);
   if (nt == 1 && !omp_in_parallel()) {
     per_thread();
   } else {

@@ -11,6 +11,7 @@
 #include "geometry/wall.hpp"
 #include "sim/neighbor_list.hpp"
 #include "sim/particles.hpp"
+#include "sim/team_barrier.hpp"
 
 namespace dd {
 
@@ -150,6 +151,7 @@ class Simulation {
     double v[2];
   };
   std::vector<OverlapSlot> thread_overlap_;
+  TeamBarrier barrier_;  ///< the barriers of a step inside compute_forces_impl's region
   std::vector<std::vector<Vec3>> thread_wall_f_;
   std::vector<Vec3> wall_force_;
   double time_s_ = 0.0;

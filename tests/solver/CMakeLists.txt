@@ -15,6 +15,7 @@ add_executable(solver_tests
   rolling_test.cpp
   settled_bed_energy_test.cpp
   sjkr_test.cpp
+  team_barrier_test.cpp
   threading_test.cpp)
 target_link_libraries(solver_tests PRIVATE dd_solver dd_test_main)
 target_include_directories(solver_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -22,4 +23,10 @@ target_compile_definitions(solver_tests PRIVATE DEM_RUN_EXE="$<TARGET_FILE:dem-r
   DEM_IMPORT_LIGGGHTS="$<TARGET_FILE:dem-import-liggghts>")
 add_dependencies(solver_tests dem-run dem-import-liggghts)
 # Passive waiting: CTest runs suites side by side on few cores, where spinning OpenMP threads starve each other.
-catch_discover_tests(solver_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+# A time limit, so that a barrier that hangs fails its test instead of holding CI.
+catch_discover_tests(solver_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" TIMEOUT 600)
+# The [threads] cases again with the waiting left at its default: the solver's own spinning barrier in the time step
+# (sim/team_barrier.hpp; PASSIVE above selects the OpenMP barrier there).
+add_test(NAME solver_threads_spin_barrier COMMAND solver_tests "[threads]")
+set_tests_properties(solver_threads_spin_barrier PROPERTIES ENVIRONMENT_MODIFICATION "OMP_WAIT_POLICY=unset:"
+  TIMEOUT 600)
