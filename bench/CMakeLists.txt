@@ -15,3 +15,7 @@ set_target_properties(bench_isa PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BI
 add_executable(bench_core_latency bench_core_latency.cpp)
 target_link_libraries(bench_core_latency PRIVATE dd_solver CLI11::CLI11)
 set_target_properties(bench_core_latency PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+add_executable(bench_cpu_speed bench_cpu_speed.cpp)
+target_link_libraries(bench_cpu_speed PRIVATE dd_solver CLI11::CLI11)
+set_target_properties(bench_cpu_speed PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -60,12 +60,30 @@ def agree(table):
                    "same" if st[0] == st[1] else "differs"))
 
 
-def speed(table):
-    """table lines: case solver threads h5|wall:seconds:n:steps [repetition] (LIGGGHTS: the sum of its loop times).
-    Like for like: ours is rated by its loop time too (metadata loop_time_s); the rate over its whole run
-    (start-up, packing read and run file included) is the extra column. With repetitions, the 2-thread efficiency
-    rate(2) / (2 rate(1)) is also given per repetition (its 1- and 2-thread runs back to back)."""
-    data, whole, by_rep = {}, {}, {}
+def cpu_field(p):
+    """The speed check around a run (side_by_side.sh): 'cpu:B0,B1:A0,A1', ms of fixed work on each CPU before and
+    after it; None when absent (tables written before it was added)."""
+    for f in p[5:]:
+        if f.startswith("cpu:"):
+            before, after = f[4:].split(":")
+            return [float(x) for x in before.split(",")], [float(x) for x in after.split(",")]
+    return None
+
+
+def even(checks, cpus, limit):
+    """True when every check of the given CPUs took at most `limit` times the fastest of them."""
+    ms = [c[k] for before_after in checks for c in before_after for k in cpus if k < len(c)]
+    return bool(ms) and max(ms) <= limit * min(ms)
+
+
+def speed(table, uneven=0.15):
+    """table lines: case solver threads h5|wall:seconds:n:steps [repetition [cpu:before:after]] (LIGGGHTS: the sum
+    of its loop times). Like for like: ours is rated by its loop time too (metadata loop_time_s); the rate over its
+    whole run (start-up, packing read and run file included) is the extra column. With repetitions, the 2-thread
+    efficiency rate(2) / (2 rate(1)) and the ratio ours / LIGGGHTS are also given per repetition (paired). With the
+    CPU speed checks, the repetitions in which the CPUs the runs used all kept one speed (within `uneven`) are
+    also summarised alone: the 1-thread runs use CPU 0, the 2-thread runs CPUs 0 and 1."""
+    data, whole, by_rep, cpu = {}, {}, {}, {}
     for line in open(table):
         p = line.split()
         if len(p) < 4:
@@ -81,6 +99,9 @@ def speed(table):
         data.setdefault((case, threads), {}).setdefault(solver, []).append(rate)
         if len(p) > 4:
             by_rep.setdefault((case, solver, p[4]), {})[threads] = rate
+            c = cpu_field(p)
+            if c:
+                cpu[(case, solver, p[4], threads)] = c
     print("%-12s %-8s %-16s %-16s %-10s %-18s %s" % ("case", "threads", "ours p-steps/s", "LIGGGHTS p-st/s", "ratio",
                                                       "ours whole-run", "runs"))
     for (case, threads), by in sorted(data.items()):
@@ -89,20 +110,58 @@ def speed(table):
         w = statistics.median(whole.get((case, threads), [float("nan")]))
         print("%-12s %-8d %-16.4g %-16.4g %-10.3g %-18.4g %d+%d (medians; p-steps/s over loop times)" %
               (case, threads, o, l, o / l, w, len(by.get("ours", [])), len(by.get("liggghts", []))))
+    if not by_rep:
+        return
+    limit = 1.0 + uneven
+
+    def summary(v):
+        if not v:
+            return "-"
+        return "%.3f median (%.3f-%.3f), %d reps" % (statistics.median(v), min(v), max(v), len(v))
+
     cases = sorted(set(c for c, _ in data))
-    if by_rep:
-        print()
-        print("%-12s %-9s %-34s %s" % ("case", "solver", "2-thread efficiency, paired reps", "of the medians"))
-    for case in cases if by_rep else []:
+    reps = sorted(set(r for _, _, r in by_rep), key=lambda r: int(r) if r.isdigit() else r)
+    print()
+    print("%-12s %-8s %-36s %s" % ("case", "threads", "ours / LIGGGHTS, paired reps", "reps with the CPUs even"))
+    for case in cases:
+        for threads in (1, 2):
+            ratio, ratio_even = [], []
+            cpus = [0] if threads == 1 else [0, 1]
+            for r in reps:
+                o, l = by_rep.get((case, "ours", r), {}), by_rep.get((case, "liggghts", r), {})
+                if threads not in o or threads not in l:
+                    continue
+                ratio.append(o[threads] / l[threads])
+                checks = [cpu.get((case, s, r, threads)) for s in ("ours", "liggghts")]
+                if all(checks) and even(checks, cpus, limit):
+                    ratio_even.append(ratio[-1])
+            if ratio:
+                print("%-12s %-8d %-36s %s" % (case, threads, summary(ratio), summary(ratio_even)))
+    print()
+    print("%-12s %-9s %-34s %-36s %s" % ("case", "solver", "2-thread efficiency, paired reps", "reps with the CPUs even",
+                                         "of the medians"))
+    for case in cases:
         for solver in ("ours", "liggghts"):
-            eff = [r[2] / (2 * r[1]) for (c, s, _), r in sorted(by_rep.items()) if c == case and s == solver
-                   and 1 in r and 2 in r]
+            eff, eff_even = [], []
+            for r in reps:
+                rr = by_rep.get((case, solver, r), {})
+                if 1 not in rr or 2 not in rr:
+                    continue
+                eff.append(rr[2] / (2 * rr[1]))
+                # Even: CPU 0 around the 1-thread run and both CPUs around the 2-thread run, all at one speed.
+                c1, c2 = cpu.get((case, solver, r, 1)), cpu.get((case, solver, r, 2))
+                if c1 and c2:
+                    ms = [c[0] for c in c1] + [c[k] for c in c2 for k in (0, 1) if k < len(c)]
+                    if max(ms) <= limit * min(ms):
+                        eff_even.append(eff[-1])
             if not eff:
                 continue
             one, two = data.get((case, 1), {}).get(solver), data.get((case, 2), {}).get(solver)
             of_medians = statistics.median(two) / (2 * statistics.median(one)) if one and two else float("nan")
-            paired = "%.3f median (%.3f-%.3f), %d reps" % (statistics.median(eff), min(eff), max(eff), len(eff))
-            print("%-12s %-9s %-34s %.3f" % (case, solver, paired, of_medians))
+            print("%-12s %-9s %-34s %-36s %.3f" % (case, solver, summary(eff), summary(eff_even), of_medians))
+    if cpu:
+        print("(CPUs even: every speed check of the CPUs a repetition's runs used within %.2fx of the fastest; "
+              "bench_cpu_speed)" % limit)
 
 
 def liggghts_loop_time(log):

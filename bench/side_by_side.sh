@@ -16,7 +16,9 @@ source "$ROOT/bench/speed_case.sh"
 LIGGGHTS=${LIGGGHTS:-$(command -v liggghts || true)}
 SMALL=$ROOT/data/cases/small.toml
 mkdir -p "$OUT"
-[ -x "$BUILD/dem-run" ] || { echo "build first: cmake -S . -B build && make -C build -j2"; exit 2; }
+for exe in dem-run bench_cpu_speed; do
+  [ -x "$BUILD/$exe" ] || { echo "build first ($exe missing): cmake -S . -B build && make -C build -j2"; exit 2; }
+done
 [ -n "$LIGGGHTS" ] || { echo "LIGGGHTS not found: apt-get install -y liggghts"; exit 2; }
 echo "# side_by_side: $(date -u +%FT%TZ) on $(nproc) cores; timings are noisy on a shared machine (medians)"
 
@@ -96,14 +98,20 @@ if [[ " $SECTIONS " == *" speed "* ]]; then
     # vCPUs of the development VM differ in speed by up to 20 %, so an unbound 1-thread run compared itself with a
     # LIGGGHTS rank on core 0 from either core (docs/liggghts.md, thirteenth session). BIND=0 leaves ours unbound.
     BIND_ENV=(OMP_PLACES=cores OMP_PROC_BIND=close); [ "${BIND:-1}" = 0 ] && BIND_ENV=()
+    # Each vCPU of the development VM switches between two speeds about 1.4x apart on this work (bench_cpu_speed),
+    # so each run is preceded and followed by a speed check of every CPU (0.1 s): the table then tells even
+    # repetitions from those in which a core was slow.
+    cpu_now() { "$BUILD/bench_cpu_speed" --once | tr ' ' ','; }
     for r in $(seq "$REPS"); do
       for t in 1 2; do
+        before=$(cpu_now)
         env "${BIND_ENV[@]}" "$BUILD/dem-run" "$cf" "${SETS[@]}" --threads $t --quiet \
           --out "$OUT/speed_ours_${case}_${t}_$r.h5" > /dev/null
-        echo "$case ours $t $OUT/speed_ours_${case}_${t}_$r.h5 $r" >> "$T"
+        echo "$case ours $t $OUT/speed_ours_${case}_${t}_$r.h5 $r cpu:$before:$(cpu_now)" >> "$T"
         echo "$case ours $t $($HELP summary "$OUT/speed_ours_${case}_${t}_$r.h5" | tr -d "{}',")" >&2
+        before=$(cpu_now)
         run_liggghts "$d" $t
-        echo "$case liggghts $t wall:$($HELP looptime "$d/log.liggghts"):$n:$steps $r" >> "$T"
+        echo "$case liggghts $t wall:$($HELP looptime "$d/log.liggghts"):$n:$steps $r cpu:$before:$(cpu_now)" >> "$T"
       done
     done
   done
