@@ -12,9 +12,10 @@
 /// passed each way. A thread may run ahead into the next barrier: it only raises its own counter, which the others
 /// compare with >=.
 ///
-/// Waiting spins with pause for about 50 us, then yields the CPU at each check, so threads that share a CPU (more
-/// threads than CPUs, or test suites run side by side) still make progress. With OMP_WAIT_POLICY=PASSIVE the
-/// OpenMP barrier is used instead, so that a user who asked for passive waiting gets it.
+/// Waiting spins with pause for about 50 us, then yields the CPU at each check for about 1 ms, then sleeps 50 us
+/// between checks, so threads that share a CPU (more threads than CPUs, or test suites run side by side) still make
+/// progress. With OMP_WAIT_POLICY=PASSIVE the OpenMP barrier is used instead, so that a user who asked for passive
+/// waiting gets it.
 #include <omp.h>
 
 #include <algorithm>
@@ -89,7 +90,16 @@ class TeamBarrier {
       if (spins == 256) start = Clock::now();
       else if (Clock::now() - start > kSpin) break;
     }
-    while (c.load(std::memory_order_acquire) < k) std::this_thread::yield();
+    // Yield for about a millisecond, then sleep between checks: a team that shares its CPUs with other busy
+    // processes (a sweep with more runs x threads than cores) then leaves them the CPU instead of yielding in turn.
+    constexpr auto kYield = std::chrono::milliseconds(1);
+    for (std::uint32_t yields = 1; c.load(std::memory_order_acquire) < k; ++yields) {
+      if ((yields & 63) == 0 && Clock::now() - start > kYield) {
+        while (c.load(std::memory_order_acquire) < k) std::this_thread::sleep_for(std::chrono::microseconds(50));
+        return;
+      }
+      std::this_thread::yield();
+    }
   }
 
   static void pause() {
