@@ -328,8 +328,8 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
   // standard allows; not so inside another team's region (a caller's own OpenMP threads), where an OpenMP barrier
   // would bind to that team, so there the region is kept.
   //
-  // The barriers are barrier_'s (sim/team_barrier.hpp): the OpenMP barrier cost 1.6 us on this machine, a tenth of
-  // a 2-thread step of small.toml's speed case for the two of a step.
+  // The barriers are barrier_'s (sim/team_barrier.hpp): two OpenMP barriers cost 3.2 us on this machine, a tenth of
+  // a 2-thread step of small.toml's speed case.
   //
   // `steps` > 1 holds the region over that many steps (one fork and join instead of one a step; rebuilds and the
   // run's bookkeeping happen outside it). A step needs no barrier at its end: the next one's drift writes only the

@@ -46,9 +46,10 @@ class TeamBarrier {
     for (auto& s : slots_) s.count.store(0, std::memory_order_relaxed);
   }
 
-  /// By every thread of the team, `tid` its omp_get_thread_num(); the team has reset()'s thread count.
+  /// By every thread of the team, `tid` its omp_get_thread_num(). A team smaller than reset()'s count (a region
+  /// nested in another, nesting off) waits for its own threads only, as an OpenMP barrier would.
   void wait(int tid) {
-    const int n = static_cast<int>(slots_.size());
+    const int n = std::min(static_cast<int>(slots_.size()), omp_get_num_threads());
     if (n <= 1) return;
     if (!spin_) {
 #pragma omp barrier
