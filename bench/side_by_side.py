@@ -138,8 +138,8 @@ def speed(table, uneven=0.15):
             if ratio:
                 print("%-12s %-8d %-36s %s" % (case, threads, summary(ratio), summary(ratio_even)))
     print()
-    print("%-12s %-9s %-34s %-36s %s" % ("case", "solver", "2-thread efficiency, paired reps", "reps with the CPUs even",
-                                         "of the medians"))
+    print("%-12s %-9s %-34s %-36s %s" % ("case", "solver", "2-thread efficiency, paired reps",
+                                         "reps with the CPUs even", "of the medians"))
     for case in cases:
         for solver in ("ours", "liggghts"):
             eff, eff_even = [], []

@@ -38,8 +38,10 @@ std::int64_t stale_reads(TeamBarrier& barrier, int threads, int rounds) {
                                                 std::memory_order_relaxed);
       barrier.wait(tid);
       std::int64_t bad = 0;
-      for (int u = 0; u < threads; ++u)
-        bad += slot[static_cast<std::size_t>(u)].load(std::memory_order_relaxed) != static_cast<std::int64_t>(r) * threads + u;
+      for (int u = 0; u < threads; ++u) {
+        const std::int64_t expected = static_cast<std::int64_t>(r) * threads + u;
+        bad += slot[static_cast<std::size_t>(u)].load(std::memory_order_relaxed) != expected;
+      }
       stale += bad;
       barrier.wait(tid);
     }
