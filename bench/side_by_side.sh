@@ -98,7 +98,7 @@ if [[ " $SECTIONS " == *" speed "* ]]; then
     # vCPUs of the development VM differ in speed by up to 20 %, so an unbound 1-thread run compared itself with a
     # LIGGGHTS rank on core 0 from either core (docs/liggghts.md, thirteenth session). BIND=0 leaves ours unbound.
     BIND_ENV=(OMP_PLACES=cores OMP_PROC_BIND=close); [ "${BIND:-1}" = 0 ] && BIND_ENV=()
-    # Each vCPU of the development VM switches between two speeds about 1.4x apart on this work (bench_cpu_speed),
+    # Each vCPU of the development VM switches between two speeds about 1.4x apart on the solver (bench_cpu_speed),
     # so each run is preceded and followed by a speed check of every CPU (0.1 s): the table then tells even
     # repetitions from those in which a core was slow.
     cpu_now() { "$BUILD/bench_cpu_speed" --once | tr ' ' ','; }
