@@ -70,9 +70,13 @@ def cpu_field(p):
     return None
 
 
-def even(checks, cpus, limit):
-    """True when every check of the given CPUs took at most `limit` times the fastest of them."""
-    ms = [c[k] for before_after in checks for c in before_after for k in cpus if k < len(c)]
+def check_ms(checks, cpus):
+    """The ms of the given CPUs in the checks (each a (before, after) pair from cpu_field)."""
+    return [c[k] for before_after in checks for c in before_after for k in cpus if k < len(c)]
+
+
+def even(ms, limit):
+    """True when every check took at most `limit` times the fastest."""
     return bool(ms) and max(ms) <= limit * min(ms)
 
 
@@ -133,7 +137,7 @@ def speed(table, uneven=0.15):
                     continue
                 ratio.append(o[threads] / l[threads])
                 checks = [cpu.get((case, s, r, threads)) for s in ("ours", "liggghts")]
-                if all(checks) and even(checks, cpus, limit):
+                if all(checks) and even(check_ms(checks, cpus), limit):
                     ratio_even.append(ratio[-1])
             if ratio:
                 print("%-12s %-8d %-36s %s" % (case, threads, summary(ratio), summary(ratio_even)))
@@ -150,10 +154,8 @@ def speed(table, uneven=0.15):
                 eff.append(rr[2] / (2 * rr[1]))
                 # Even: CPU 0 around the 1-thread run and both CPUs around the 2-thread run, all at one speed.
                 c1, c2 = cpu.get((case, solver, r, 1)), cpu.get((case, solver, r, 2))
-                if c1 and c2:
-                    ms = [c[0] for c in c1] + [c[k] for c in c2 for k in (0, 1) if k < len(c)]
-                    if max(ms) <= limit * min(ms):
-                        eff_even.append(eff[-1])
+                if c1 and c2 and even(check_ms([c1], [0]) + check_ms([c2], [0, 1]), limit):
+                    eff_even.append(eff[-1])
             if not eff:
                 continue
             one, two = data.get((case, 1), {}).get(solver), data.get((case, 2), {}).get(solver)
