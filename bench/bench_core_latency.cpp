@@ -4,7 +4,8 @@
 /// - entering and leaving an empty parallel region of 2 threads (the fork and join of every time step);
 /// - lockstep: two threads doing equal, private work (nothing shared) with a barrier after every step, against one
 ///   thread doing the same steps alone: the 2-thread efficiency this machine allows a time-stepping code whose
-///   work is perfectly balanced and shares no data, at a step length like small's and medium10k's;
+///   work is perfectly balanced and shares no data, at a step length like small's and medium10k's. The barrier is
+///   the solver's (dd::TeamBarrier: OpenMP's with OMP_WAIT_POLICY=PASSIVE);
 /// - the same with cache lines that cross the cores every step, as the solver's do: a step in three phases with a
 ///   barrier between (drift, pair walk, walls and kick), thread 1 writing lines in the first that thread 0 reads in
 ///   the second (the positions and motions of thread 1's particles that are partners of thread 0's rows), and thread
@@ -12,61 +13,23 @@
 ///   last read by the other core, so it crosses twice a step.
 /// Prints medians and ranges over several repetitions. Not a test: the figures depend on the machine.
 #include <omp.h>
-#include <pthread.h>
 #include <sched.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "bench_common.hpp"
+#include "core_latency.hpp"
 #include "sim/team_barrier.hpp"
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-bool pin_to(int cpu) {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  CPU_SET(cpu, &set);
-  return pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0;
-}
-
-/// Round trips of one flag between CPUs a and b; returns the one-way time, ns.
-double one_way_ns(int cpu_a, int cpu_b, long trips) {
-  alignas(128) static std::atomic<long> flag;
-  flag.store(0);
-  // The caller's affinity is restored at the end: OpenMP threads started later inherit it, and two spinning threads
-  // on one CPU would make the barrier figures meaningless.
-  cpu_set_t saved;
-  pthread_getaffinity_np(pthread_self(), sizeof saved, &saved);
-  std::thread partner([&] {
-    pin_to(cpu_b);
-    for (long i = 0; i < trips; ++i) {
-      while (flag.load(std::memory_order_acquire) != 2 * i + 1) {
-      }
-      flag.store(2 * i + 2, std::memory_order_release);
-    }
-  });
-  pin_to(cpu_a);
-  const auto t0 = Clock::now();
-  for (long i = 0; i < trips; ++i) {
-    flag.store(2 * i + 1, std::memory_order_release);
-    while (flag.load(std::memory_order_acquire) != 2 * i + 2) {
-    }
-  }
-  const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-  partner.join();
-  pthread_setaffinity_np(pthread_self(), sizeof saved, &saved);
-  return s / static_cast<double>(trips) / 2.0 * 1e9;
-}
 
 double barrier_ns(long count) {
   double s = 0;
@@ -147,18 +110,20 @@ Lockstep lockstep(std::size_t words, long passes, long steps) {
     for (long k = 0; k < steps; ++k) sink = sink + private_work(a, passes);
     r.alone_us = std::chrono::duration<double>(Clock::now() - t0).count() / static_cast<double>(steps) * 1e6;
   }
+  dd::TeamBarrier barrier;  // the solver's (spinning unless OMP_WAIT_POLICY=PASSIVE)
+  barrier.reset(2);
 #pragma omp parallel num_threads(2)
   {
     const int t = omp_get_thread_num();
     std::vector<double> a(words, 1.0);  // allocated and first touched by its thread
     double busy = 0, local = 0;
-#pragma omp barrier
+    barrier.wait(t);
     const auto t0 = Clock::now();
     for (long k = 0; k < steps; ++k) {
       const auto b0 = Clock::now();
       local += private_work(a, passes);
       busy += std::chrono::duration<double>(Clock::now() - b0).count();
-#pragma omp barrier
+      barrier.wait(t);
     }
     record(r, t, busy, std::chrono::duration<double>(Clock::now() - t0).count(), steps);
 #pragma omp critical
@@ -201,19 +166,21 @@ Lockstep lockstep_crossing(std::size_t words, long passes, long steps, std::size
     }
     r.alone_us = std::chrono::duration<double>(Clock::now() - t0).count() / static_cast<double>(steps) * 1e6;
   }
+  dd::TeamBarrier barrier;
+  barrier.reset(2);
 #pragma omp parallel num_threads(2)
   {
     const int t = omp_get_thread_num();
     std::vector<double> a(words, 1.0);
     double busy = 0, local = 0;
-#pragma omp barrier
+    barrier.wait(t);
     const auto t0 = Clock::now();
     for (long k = 0; k < steps; ++k) {
       auto b0 = Clock::now();
       local += private_work(a, passes);
       if (t == 1) write(x, lines_each_way, static_cast<double>(k));
       busy += std::chrono::duration<double>(Clock::now() - b0).count();
-#pragma omp barrier
+      barrier.wait(t);
       b0 = Clock::now();
       local += private_work(a, passes);
       if (t == 0) {
@@ -221,7 +188,7 @@ Lockstep lockstep_crossing(std::size_t words, long passes, long steps, std::size
         write(y, lines_each_way, static_cast<double>(k));
       }
       busy += std::chrono::duration<double>(Clock::now() - b0).count();
-#pragma omp barrier
+      barrier.wait(t);
       b0 = Clock::now();
       local += private_work(a, passes);
       if (t == 1) local += read(y, lines_each_way);
@@ -273,7 +240,7 @@ int main(int argc, char** argv) {
   std::vector<double> lat, bar, team, reg;
   // The ping-pong first: with OMP_WAIT_POLICY=ACTIVE, OpenMP's idle threads spin after a region, and one sharing
   // cpu_b with the partner thread doubles the latency measured.
-  for (int r = 0; r < reps; ++r) lat.push_back(one_way_ns(cpu_a, cpu_b, trips));
+  for (int r = 0; r < reps; ++r) lat.push_back(dd::bench::one_way_ns(cpu_a, cpu_b, trips));
   for (int r = 0; r < reps; ++r) {
     bar.push_back(barrier_ns(barriers));
     team.push_back(team_barrier_ns(barriers));

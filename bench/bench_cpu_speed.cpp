@@ -7,8 +7,14 @@
 /// slow one's time whatever the code does, and its efficiency against a 1-thread run on a fast vCPU is about 0.7.
 /// bench/side_by_side.sh calls this around each timed run (`--once`) to tell even repetitions from uneven ones.
 ///
-/// Prints per round the milliseconds on each CPU, then per CPU the median and range, and the rounds in which the
-/// CPUs differed by more than `--uneven`. Not a test: the figures depend on the machine and the moment.
+/// The same VM has a second state that this work does not see: the one-way latency of a cache line between the two
+/// vCPUs is about 90-105 ns at some times and 230-280 ns at others (where the host put them, most likely), and
+/// small.toml's 2-thread run took 0.45 s in the first and 0.60-0.62 s in the second with both vCPUs fast on this
+/// work. So each round also times that latency between the first two CPUs (`--once-latency` alone, for scripts).
+///
+/// Prints per round the milliseconds on each CPU and the latency, then per CPU the median and range, and the
+/// rounds in which the CPUs differed by more than `--uneven`. Not a test: the figures depend on the machine and the
+/// moment.
 #include <sched.h>
 
 #include <algorithm>
@@ -20,6 +26,7 @@
 #include <CLI/CLI.hpp>
 
 #include "bench_common.hpp"
+#include "core_latency.hpp"
 
 namespace {
 
@@ -42,13 +49,6 @@ using Clock = std::chrono::steady_clock;
   return ms;
 }
 
-bool pin_to(int cpu) {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  CPU_SET(cpu, &set);
-  return sched_setaffinity(0, sizeof set, &set) == 0;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -56,7 +56,8 @@ int main(int argc, char** argv) {
   int rounds = 10;
   double interval_s = 1.0, uneven = 0.15;
   long millions = 10;
-  bool once = false;
+  bool once = false, once_latency = false;
+  long trips = 20'000;
   app.add_option("--rounds", rounds, "rounds (each CPU once a round)")->check(CLI::Range(1, 100000));
   app.add_option("--interval-s", interval_s, "pause between rounds, s")->check(CLI::Range(0.0, 3600.0));
   app.add_option("--work", millions, "work per CPU and round, 10^6 iterations (10: about 50 ms here)")
@@ -64,6 +65,10 @@ int main(int argc, char** argv) {
   app.add_option("--uneven", uneven, "a round is uneven when its slowest CPU takes more than 1 + this of the fastest")
       ->check(CLI::Range(0.0, 10.0));
   app.add_flag("--once", once, "one round, one line: the ms of each CPU (for scripts)");
+  app.add_flag("--once-latency", once_latency,
+               "one line: the one-way latency of a cache line between the first two CPUs, ns (for scripts)");
+  app.add_option("--trips", trips, "round trips of each latency check (20,000: about 4-10 ms here)")
+      ->check(CLI::Range(100L, 100'000'000L));
   CLI11_PARSE(app, argc, argv);
 
   cpu_set_t allowed;
@@ -72,23 +77,35 @@ int main(int argc, char** argv) {
   for (int c = 0; c < CPU_SETSIZE; ++c)
     if (CPU_ISSET(c, &allowed)) cpus.push_back(c);
   if (once) rounds = 1;
+  const bool pair = cpus.size() >= 2;
+  if (once_latency) {
+    if (!pair) {
+      std::fprintf(stderr, "bench_cpu_speed: --once-latency needs two CPUs; this process may use %zu\n", cpus.size());
+      return 1;
+    }
+    std::printf("%.0f\n", dd::bench::one_way_ns(cpus[0], cpus[1], trips));
+    return 0;
+  }
 
   std::vector<std::vector<double>> ms(cpus.size());
   std::vector<double> spread;  // slowest / fastest per round
+  std::vector<double> latency_ns;  // first two CPUs, per round
   int uneven_rounds = 0;
   if (!once) {
     std::printf("%zu CPUs, %d rounds %.1f s apart, %ld x 10^6 iterations per CPU and round\n\n| round |", cpus.size(),
                 rounds, interval_s, millions);
     for (int c : cpus) std::printf(" CPU %d, ms |", c);
-    std::printf(" slowest / fastest |\n|---|");
+    std::printf(" slowest / fastest |");
+    if (pair) std::printf(" CPU %d-%d one way, ns |", cpus[0], cpus[1]);
+    std::printf("\n|---|");
     for (std::size_t k = 0; k < cpus.size(); ++k) std::printf("---|");
-    std::printf("---|\n");
+    std::printf(pair ? "---|---|\n" : "---|\n");
   }
   for (int r = 0; r < rounds; ++r) {
     if (r > 0) std::this_thread::sleep_for(std::chrono::duration<double>(interval_s));
     std::vector<double> now;
     for (std::size_t k = 0; k < cpus.size(); ++k) {
-      if (!pin_to(cpus[k])) {
+      if (!dd::bench::pin_to(cpus[k])) {
         std::fprintf(stderr, "bench_cpu_speed: cannot run on CPU %d\n", cpus[k]);
         return 1;
       }
@@ -105,12 +122,22 @@ int main(int argc, char** argv) {
     }
     std::printf("| %d |", r + 1);
     for (double v : now) std::printf(" %.1f |", v);
-    std::printf(" %.2f |\n", spread.back());
+    std::printf(" %.2f |", spread.back());
+    if (pair) {
+      latency_ns.push_back(dd::bench::one_way_ns(cpus[0], cpus[1], trips));
+      std::printf(" %.0f |", latency_ns.back());
+    }
+    std::printf("\n");
   }
   std::printf("\n| CPU | median, ms | range, ms |\n|---|---|---|\n");
   for (std::size_t k = 0; k < cpus.size(); ++k) {
     const auto [lo, hi] = std::minmax_element(ms[k].begin(), ms[k].end());
     std::printf("| %d | %.1f | %.1f-%.1f |\n", cpus[k], dd::bench::median(ms[k]), *lo, *hi);
+  }
+  if (pair) {
+    const auto [lo, hi] = std::minmax_element(latency_ns.begin(), latency_ns.end());
+    std::printf("\none-way latency CPU %d-%d: median %.0f ns (%.0f-%.0f)\n", cpus[0], cpus[1],
+                dd::bench::median(latency_ns), *lo, *hi);
   }
   std::printf("\nuneven rounds (slowest / fastest > %.2f): %d of %d; slowest / fastest median %.2f\n", 1.0 + uneven,
               uneven_rounds, rounds, dd::bench::median(spread));

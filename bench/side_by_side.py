@@ -70,6 +70,16 @@ def cpu_field(p):
     return None
 
 
+def lat_field(p):
+    """The latency check around a run (side_by_side.sh): 'lat:B:A', the one-way latency of a cache line between
+    CPUs 0 and 1 before and after it, ns; None when absent (tables written before it was added)."""
+    for f in p[5:]:
+        if f.startswith("lat:"):
+            before, after = f[4:].split(":")
+            return float(before), float(after)
+    return None
+
+
 def check_ms(checks, cpus):
     """The ms of the given CPUs in the checks (each a (before, after) pair from cpu_field)."""
     return [c[k] for before_after in checks for c in before_after for k in cpus if k < len(c)]
@@ -80,14 +90,18 @@ def even(ms, limit):
     return bool(ms) and max(ms) <= limit * min(ms)
 
 
-def speed(table, uneven=0.15):
-    """table lines: case solver threads h5|wall:seconds:n:steps [repetition [cpu:before:after]] (LIGGGHTS: the sum
+def speed(table, uneven=0.15, near_ns=150.0):
+    """table lines: case solver threads h5|wall:seconds:n:steps [repetition [cpu:before:after [lat:before:after]]]
+    (LIGGGHTS: the sum
     of its loop times). Like for like: ours is rated by its loop time too (metadata loop_time_s); the rate over its
     whole run (start-up, packing read and run file included) is the extra column. With repetitions, the 2-thread
     efficiency rate(2) / (2 rate(1)) and the ratio ours / LIGGGHTS are also given per repetition (paired). With the
     CPU speed checks, the repetitions in which the CPUs the runs used all kept one speed (within `uneven`) are
-    also summarised alone: the 1-thread runs use CPU 0, the 2-thread runs CPUs 0 and 1."""
-    data, whole, by_rep, cpu = {}, {}, {}, {}
+    also summarised alone: the 1-thread runs use CPU 0, the 2-thread runs CPUs 0 and 1. With the latency checks,
+    the efficiency is also summarised over the even repetitions whose 2-thread run had the two CPUs near (one-way
+    latency below `near_ns` before and after it) and over those that had them far (at least `near_ns` both times):
+    on the development VM it is about 100 ns or about 250 ns."""
+    data, whole, by_rep, cpu, lat = {}, {}, {}, {}, {}
     for line in open(table):
         p = line.split()
         if len(p) < 4:
@@ -106,6 +120,9 @@ def speed(table, uneven=0.15):
             c = cpu_field(p)
             if c:
                 cpu[(case, solver, p[4], threads)] = c
+            c = lat_field(p)
+            if c:
+                lat[(case, solver, p[4], threads)] = c
     print("%-12s %-8s %-16s %-16s %-10s %-18s %s" % ("case", "threads", "ours p-steps/s", "LIGGGHTS p-st/s", "ratio",
                                                       "ours whole-run", "runs"))
     for (case, threads), by in sorted(data.items()):
@@ -142,11 +159,12 @@ def speed(table, uneven=0.15):
             if ratio:
                 print("%-12s %-8d %-36s %s" % (case, threads, summary(ratio), summary(ratio_even)))
     print()
-    print("%-12s %-9s %-34s %-36s %s" % ("case", "solver", "2-thread efficiency, paired reps",
-                                         "reps with the CPUs even", "of the medians"))
+    print("%-12s %-9s %-34s %-36s %-36s %-36s %s" % ("case", "solver", "2-thread efficiency, paired reps",
+                                                     "reps with the CPUs even", "even, and the CPUs near",
+                                                     "even, and the CPUs far", "of the medians"))
     for case in cases:
         for solver in ("ours", "liggghts"):
-            eff, eff_even = [], []
+            eff, eff_even, eff_near, eff_far = [], [], [], []
             for r in reps:
                 rr = by_rep.get((case, solver, r), {})
                 if 1 not in rr or 2 not in rr:
@@ -156,14 +174,27 @@ def speed(table, uneven=0.15):
                 c1, c2 = cpu.get((case, solver, r, 1)), cpu.get((case, solver, r, 2))
                 if c1 and c2 and even(check_ms([c1], [0]) + check_ms([c2], [0, 1]), limit):
                     eff_even.append(eff[-1])
+                    l2 = lat.get((case, solver, r, 2))
+                    if l2 and max(l2) < near_ns:
+                        eff_near.append(eff[-1])
+                    elif l2 and min(l2) >= near_ns:
+                        eff_far.append(eff[-1])
             if not eff:
                 continue
             one, two = data.get((case, 1), {}).get(solver), data.get((case, 2), {}).get(solver)
             of_medians = statistics.median(two) / (2 * statistics.median(one)) if one and two else float("nan")
-            print("%-12s %-9s %-34s %-36s %.3f" % (case, solver, summary(eff), summary(eff_even), of_medians))
+            print("%-12s %-9s %-34s %-36s %-36s %-36s %.3f" % (
+                case, solver, summary(eff), summary(eff_even), summary(eff_near) if lat else "-",
+                summary(eff_far) if lat else "-", of_medians))
     if cpu:
         print("(CPUs even: every speed check of the CPUs a repetition's runs used within %.2fx of the fastest; "
               "bench_cpu_speed)" % limit)
+    if lat:
+        v = sorted(x for pair in lat.values() for x in pair)
+        print("(CPUs near: the one-way latency between CPUs 0 and 1 below %.0f ns before and after the 2-thread run, "
+              "far: at least that both times; %d of %d checks were below, median of all %.0f ns; "
+              "bench_cpu_speed --once-latency)" %
+              (near_ns, sum(x < near_ns for x in v), len(v), statistics.median(v)))
 
 
 def liggghts_loop_time(log):

@@ -102,16 +102,21 @@ if [[ " $SECTIONS " == *" speed "* ]]; then
     # so each run is preceded and followed by a speed check of every CPU (0.1 s): the table then tells even
     # repetitions from those in which a core was slow.
     cpu_now() { "$BUILD/bench_cpu_speed" --once | tr ' ' ','; }
+    # And the one-way latency of a cache line between the two vCPUs (about 100 or about 250 ns there, as the host
+    # places them; small's 2-thread efficiency follows it: docs/liggghts.md, fifteenth session).
+    lat_now() { "$BUILD/bench_cpu_speed" --once-latency; }
     for r in $(seq "$REPS"); do
       for t in 1 2; do
-        before=$(cpu_now)
+        before=$(cpu_now); lat_before=$(lat_now)
         env "${BIND_ENV[@]}" "$BUILD/dem-run" "$cf" "${SETS[@]}" --threads $t --quiet \
           --out "$OUT/speed_ours_${case}_${t}_$r.h5" > /dev/null
-        echo "$case ours $t $OUT/speed_ours_${case}_${t}_$r.h5 $r cpu:$before:$(cpu_now)" >> "$T"
+        echo "$case ours $t $OUT/speed_ours_${case}_${t}_$r.h5 $r cpu:$before:$(cpu_now) lat:$lat_before:$(lat_now)" \
+          >> "$T"
         echo "$case ours $t $($HELP summary "$OUT/speed_ours_${case}_${t}_$r.h5" | tr -d "{}',")" >&2
-        before=$(cpu_now)
+        before=$(cpu_now); lat_before=$(lat_now)
         run_liggghts "$d" $t
-        echo "$case liggghts $t wall:$($HELP looptime "$d/log.liggghts"):$n:$steps $r cpu:$before:$(cpu_now)" >> "$T"
+        echo "$case liggghts $t wall:$($HELP looptime "$d/log.liggghts"):$n:$steps $r cpu:$before:$(cpu_now)" \
+          "lat:$lat_before:$(lat_now)" >> "$T"
       done
     done
   done
