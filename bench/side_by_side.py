@@ -92,15 +92,14 @@ def even(ms, limit):
 
 def speed(table, uneven=0.15, near_ns=150.0):
     """table lines: case solver threads h5|wall:seconds:n:steps [repetition [cpu:before:after [lat:before:after]]]
-    (LIGGGHTS: the sum
-    of its loop times). Like for like: ours is rated by its loop time too (metadata loop_time_s); the rate over its
-    whole run (start-up, packing read and run file included) is the extra column. With repetitions, the 2-thread
-    efficiency rate(2) / (2 rate(1)) and the ratio ours / LIGGGHTS are also given per repetition (paired). With the
-    CPU speed checks, the repetitions in which the CPUs the runs used all kept one speed (within `uneven`) are
-    also summarised alone: the 1-thread runs use CPU 0, the 2-thread runs CPUs 0 and 1. With the latency checks,
-    the efficiency is also summarised over the even repetitions whose 2-thread run had the two CPUs near (one-way
-    latency below `near_ns` before and after it) and over those that had them far (at least `near_ns` both times):
-    on the development VM it is about 100 ns or about 250 ns."""
+    (LIGGGHTS: the sum of its loop times). Like for like: ours is rated by its loop time too (metadata loop_time_s);
+    the rate over its whole run (start-up, packing read and run file included) is the extra column. With
+    repetitions, the 2-thread efficiency rate(2) / (2 rate(1)) and the ratio ours / LIGGGHTS are also given per
+    repetition (paired). With the CPU speed checks, the repetitions in which the CPUs the runs used all kept one
+    speed (within `uneven`) are also summarised alone: the 1-thread runs use CPU 0, the 2-thread runs CPUs 0 and 1.
+    With the latency checks, the efficiency is also summarised over the even repetitions whose 2-thread run had the
+    two CPUs near (one-way latency below `near_ns` before and after it) and over those that had them far (at least
+    `near_ns` both times): on the development VM it is about 100 ns or about 250 ns."""
     data, whole, by_rep, cpu, lat = {}, {}, {}, {}, {}
     for line in open(table):
         p = line.split()
