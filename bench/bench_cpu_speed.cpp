@@ -8,7 +8,7 @@
 /// bench/side_by_side.sh calls this around each timed run (`--once`) to tell even repetitions from uneven ones.
 ///
 /// The same VM has a second state that this work does not see: the one-way latency of a cache line between the two
-/// vCPUs is about 90-105 ns at some times and 230-280 ns at others (where the host put them, most likely), and
+/// vCPUs is about 50-105 ns at some times and 230-280 ns at others (where the host put them, most likely), and
 /// small.toml's 2-thread run took 0.45 s in the first and 0.60-0.62 s in the second with both vCPUs fast on this
 /// work. So each round also times that latency between the first two CPUs (`--once-latency` alone, for scripts).
 ///

@@ -99,7 +99,7 @@ def speed(table, uneven=0.15, near_ns=150.0):
     speed (within `uneven`) are also summarised alone: the 1-thread runs use CPU 0, the 2-thread runs CPUs 0 and 1.
     With the latency checks, the efficiency is also summarised over the even repetitions whose 2-thread run had the
     two CPUs near (one-way latency below `near_ns` before and after it) and over those that had them far (at least
-    `near_ns` both times): on the development VM it is about 100 ns or about 250 ns."""
+    `near_ns` both times): on the development VM it is 50-105 ns or about 250 ns."""
     data, whole, by_rep, cpu, lat = {}, {}, {}, {}, {}
     for line in open(table):
         p = line.split()

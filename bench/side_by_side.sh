@@ -102,7 +102,7 @@ if [[ " $SECTIONS " == *" speed "* ]]; then
     # so each run is preceded and followed by a speed check of every CPU (0.1 s): the table then tells even
     # repetitions from those in which a core was slow.
     cpu_now() { "$BUILD/bench_cpu_speed" --once | tr ' ' ','; }
-    # And the one-way latency of a cache line between the two vCPUs (about 100 or about 250 ns there, as the host
+    # And the one-way latency of a cache line between the two vCPUs (50-105 or about 250 ns there, as the host
     # places them; small's 2-thread efficiency follows it: docs/liggghts.md, fifteenth session).
     lat_now() { "$BUILD/bench_cpu_speed" --once-latency; }
     for r in $(seq "$REPS"); do
