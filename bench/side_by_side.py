@@ -60,24 +60,27 @@ def agree(table):
                    "same" if st[0] == st[1] else "differs"))
 
 
-def cpu_field(p):
-    """The speed check around a run (side_by_side.sh): 'cpu:B0,B1:A0,A1', ms of fixed work on each CPU before and
-    after it; None when absent (tables written before it was added)."""
+def before_after(p, tag):
+    """The check `tag` around a run (side_by_side.sh writes 'tag:BEFORE:AFTER' after the repetition): the two
+    strings, or None when absent (tables written before the check was added)."""
     for f in p[5:]:
-        if f.startswith("cpu:"):
-            before, after = f[4:].split(":")
-            return [float(x) for x in before.split(",")], [float(x) for x in after.split(",")]
+        if f.startswith(tag + ":"):
+            before, after = f[len(tag) + 1:].split(":")
+            return before, after
     return None
+
+
+def cpu_field(p):
+    """The speed check: 'cpu:B0,B1:A0,A1', ms of fixed work on each CPU before and after the run; None if absent."""
+    c = before_after(p, "cpu")
+    return tuple([float(x) for x in v.split(",")] for v in c) if c else None
 
 
 def lat_field(p):
-    """The latency check around a run (side_by_side.sh): 'lat:B:A', the one-way latency of a cache line between
-    CPUs 0 and 1 before and after it, ns; None when absent (tables written before it was added)."""
-    for f in p[5:]:
-        if f.startswith("lat:"):
-            before, after = f[4:].split(":")
-            return float(before), float(after)
-    return None
+    """The latency check: 'lat:B:A', the one-way latency of a cache line between CPUs 0 and 1 before and after the
+    run, ns; None if absent."""
+    c = before_after(p, "lat")
+    return tuple(float(v) for v in c) if c else None
 
 
 def check_ms(checks, cpus):
