@@ -19,6 +19,12 @@ enum class RollingHistory {
   kTorqueLiggghts = 2,   ///< the torque, never projected (LIGGGHTS 3.8; injects energy; compatibility only)
 };
 
+/// When a separated particle pair forgets its tangential spring (docs/liggghts.md, "What cannot be identical").
+enum class PairMemoryClearing {
+  kAtSeparation,  ///< at the first step apart (default)
+  kAtRebuild,     ///< kept until the next neighbour-list rebuild, as LIGGGHTS 3.8 keeps it (rolling spring: at separation)
+};
+
 struct ParticleSpec {
   double density_kg_m3 = 2083.0;
   double youngs_modulus_pa = 1e8;
@@ -40,6 +46,8 @@ struct ContactSpec {
   double ced_j_m3 = 0.0;                ///< cohesion energy density, particle-particle
   bool cohesion_reduces_limits = false; ///< LIGGGHTS tangential_reduce: limits use (Hertz+damping - cohesion)
   RollingHistory rolling_history = RollingHistory::kRotation;  ///< EPSD/EPSD2 spring memory
+  PairMemoryClearing pair_memory_clearing = PairMemoryClearing::kAtSeparation;
+  bool wall_memory_reset_at_opening = false;  ///< wall springs forgotten when the flaps open (the LIGGGHTS deck's)
   /// Candidate extensions (docs/solver.md "Candidate extensions"); the defaults are the base model.
   double rolling_cohesion_weight = 0.0;  ///< w: rolling limit mu_r R* (F + w F_coh)
   CapillaryModel capillary_model = CapillaryModel::kNone;

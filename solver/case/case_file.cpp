@@ -229,6 +229,9 @@ CaseConfig build_config(toml::table& t) {
   k.cohesion_model = parse_cohesion(str(t, "contact.cohesion_model"));
   k.ced_j_m3 = num(t, "contact.ced_j_m3");
   k.cohesion_reduces_limits = flag(t, "contact.cohesion_reduces_limits");
+  k.pair_memory_clearing = str(t, "contact.pair_memory_clearing") == "rebuild" ? PairMemoryClearing::kAtRebuild
+                                                                              : PairMemoryClearing::kAtSeparation;
+  k.wall_memory_reset_at_opening = flag(t, "contact.wall_memory_reset_at_opening");
   k.rolling_cohesion_weight = num(t, "contact.rolling_cohesion_weight");
   k.capillary_model = str(t, "contact.capillary_model") == "willett" ? CapillaryModel::kWillett : CapillaryModel::kNone;
   k.capillary_surface_tension_n_m = num(t, "contact.capillary_surface_tension_n_m");

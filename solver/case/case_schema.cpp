@@ -70,6 +70,12 @@ std::vector<KeySpec> build() {
       req("contact.ced_j_m3", KeyKind::kDouble, 0, 1e9, "cohesion energy density CED, J/m3"),
       opt("contact.cohesion_reduces_limits", KeyKind::kBool, "false", -kInf, kInf,
           "if true the Coulomb and rolling limits use Hertz+damping minus cohesion (LIGGGHTS tangential_reduce on)"),
+      choice("contact.pair_memory_clearing", false, "\"separation\"", {"separation", "rebuild"},
+             "when a separated pair forgets its tangential spring: at separation, or at the next neighbour-list "
+             "rebuild as LIGGGHTS 3.8 does (its rolling spring is cleared at separation in both; docs/liggghts.md)"),
+      opt("contact.wall_memory_reset_at_opening", KeyKind::kBool, "false", -kInf, kInf,
+          "if true every particle-wall contact forgets its springs when the flaps open, as the exported LIGGGHTS "
+          "deck does by replacing its wall fix (docs/liggghts.md)"),
       // Candidate extensions (docs/solver.md "Candidate extensions"): each default is the base model.
       opt("contact.rolling_cohesion_weight", KeyKind::kDouble, "0.0", 0, 5,
           "candidate: w in the rolling torque limit mu_r R* (F + w F_coh), F_coh the SJKR force of the contact "

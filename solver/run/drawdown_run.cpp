@@ -208,6 +208,7 @@ class Runner {
     take_snapshot("settled");
     if (!o_.save_packing_path.empty()) io::write_packing(o_.save_packing_path, c_, sim_->particles(), st_.fill_top);
     sim_->set_wall_active(walls_.flap_index, false);
+    if (c_.contact.wall_memory_reset_at_opening) sim_->clear_wall_memory();
     if (!calm && o_.progress)
       std::fprintf(stderr, "\nwarning: the bed did not settle within fill.settle_max_time_s = %g s; flaps opened anyway\n",
                    c_.fill.settle_max_time_s);

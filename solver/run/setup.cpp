@@ -89,6 +89,7 @@ SimulationSetup make_setup(const CaseConfig& c, const ApparatusWalls& walls, con
   s.rolling = c.contact.rolling_model;
   s.cohesion = c.contact.cohesion_model;
   s.cohesion_reduces_limits = c.contact.cohesion_reduces_limits;
+  s.shear_memory_until_rebuild = c.contact.pair_memory_clearing == PairMemoryClearing::kAtRebuild;
   s.capillary = capillary_constants(c);
   s.gravity = Vec3(0, 0, -9.81);
   s.dt_s = ts.dt_s;

@@ -94,7 +94,8 @@ void split_rows_by_cost(const std::int64_t* cost, const std::int64_t* block_sum,
 }
 
 void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m, const DomainBox& domain,
-                           double skin_m, int threads, bool bridges, NeighborScratch* scratch) {
+                           double skin_m, int threads, bool bridges, NeighborScratch* scratch,
+                           bool drop_apart_history) {
   const std::size_t n = p.size();
   const int nt = std::max(1, threads);
   NeighborScratch local;
@@ -279,6 +280,12 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
         for_neighbors(i, [&](std::int32_t j) {
           nb.push_back(j);
           hs.push_back(has_old ? find_old(old, perm[i], perm[j]) : contact::ContactHistory{});
+          // A spring kept past separation (SimulationSetup::shear_memory_until_rebuild) ends here unless the pair
+          // touches again, as LIGGGHTS copies only touching pairs' history at its rebuild.
+          if (drop_apart_history && hs.back().nonzero()) {
+            const double rs = q.radius[i] + q.radius[j];
+            if ((q.x[i] - q.x[j]).squaredNorm() >= rs * rs) hs.back() = contact::ContactHistory{};
+          }
           const unsigned char l = hs.back().nonzero() ? 1 : 0;
           ls.push_back(l);
           live += l;

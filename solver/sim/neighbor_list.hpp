@@ -58,7 +58,8 @@ struct NeighborScratch {
 /// capillary rupture distance where that is larger: Simulation's pair reach), and carries the history of
 /// the old list over by particle identity. Throws PhysicsError if a particle is outside the domain.
 /// Cells of edge >= `cell_size_m` (the largest interaction distance) are laid over the particles' bounding box.
-/// `bridges`: also keep (and carry over) the capillary bridge flags.
+/// `bridges`: also keep (and carry over) the capillary bridge flags. `drop_apart_history`: carry over only the
+/// history of pairs that touch now (LIGGGHTS 3.8's rebuild; needed where springs outlive the contact).
 /// Splits rows [0, n) into `parts` ranges of about equal cost (rows[0] = 0, rows[parts] = n): range u ends at the
 /// first row whose cost prefix reaches total u / parts. `cost[i + 1]` is the cost prefix of row i within its block
 /// (blocks of rows [n u / blocks, n (u + 1) / blocks)); `block_sum[u]` is block u's total.
@@ -66,6 +67,7 @@ void split_rows_by_cost(const std::int64_t* cost, const std::int64_t* block_sum,
                         int parts, std::vector<std::size_t>& rows);
 
 void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m, const DomainBox& domain,
-                           double skin_m, int threads, bool bridges = false, NeighborScratch* scratch = nullptr);
+                           double skin_m, int threads, bool bridges = false, NeighborScratch* scratch = nullptr,
+                           bool drop_apart_history = false);
 
 }  // namespace dd

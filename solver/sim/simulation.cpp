@@ -73,9 +73,14 @@ void Simulation::set_wall_active(int wall, bool active) {
         if (s.wall == wall) s = WallContactSlot{};
 }
 
+void Simulation::clear_wall_memory() {
+  for (auto& slots : p_.wall_contacts)
+    for (auto& s : slots) s = WallContactSlot{};
+}
+
 void Simulation::rebuild() {
   rebuild_neighbor_list(p_, nlist_, cell_size_m_, setup_.domain, pair_reach_m_, setup_.threads, setup_.capillary.on,
-                        &nscratch_);
+                        &nscratch_, setup_.shear_memory_until_rebuild);
   build_wall_candidates(true);  // also x_ref_ = x
   ++rebuilds_;
 }
@@ -266,6 +271,7 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
   const contact::PairConstants pc = setup_.particle_pair;
   const double dt = setup_.dt_s;
   const bool reduce = setup_.cohesion_reduces_limits;
+  const bool keep_shear = setup_.shear_memory_until_rebuild;
   const contact::CapillaryConstants cap = setup_.capillary;
   const bool use_batch = !Capillary && contact::batch_supported(R, pc, Capillary);
   bool use_wall_batch = use_batch;
@@ -477,7 +483,8 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
             // Memory cleared at separation, as in the scalar loop; entries known to be zero are not read.
             if (live) {
               ContactHistory& h = hist[k];
-              if (h.nonzero()) h = ContactHistory{};
+              if (keep_shear) h.rolling = Vec3::Zero();  // the shear spring waits for the next rebuild
+              else if (h.nonzero()) h = ContactHistory{};
               live = 0;
             }
             continue;
@@ -545,9 +552,12 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
             }
           }
           // Memory cleared at separation; test first, so entries that stay apart cost no store.
-          if (h.shear.x() != 0.0 || h.shear.y() != 0.0 || h.shear.z() != 0.0 || h.rolling.x() != 0.0 ||
-              h.rolling.y() != 0.0 || h.rolling.z() != 0.0)
+          if (keep_shear) {
+            if (h.rolling.x() != 0.0 || h.rolling.y() != 0.0 || h.rolling.z() != 0.0) h.rolling = Vec3::Zero();
+          } else if (h.shear.x() != 0.0 || h.shear.y() != 0.0 || h.shear.z() != 0.0 || h.rolling.x() != 0.0 ||
+                     h.rolling.y() != 0.0 || h.rolling.z() != 0.0) {
             h = ContactHistory{};
+          }
           continue;
         }
         const double dist = std::sqrt(dist2);
@@ -737,6 +747,12 @@ double Simulation::potential_energy() const {
   double e = 0;
   for (std::size_t i = 0; i < p_.size(); ++i) e -= p_.mass[i] * setup_.gravity.dot(p_.x[i]);
   return e;
+}
+
+std::int64_t Simulation::pairs_with_memory() const {
+  std::int64_t n = 0;
+  for (const auto& h : nlist_.history) n += h.nonzero() ? 1 : 0;
+  return n;
 }
 
 double Simulation::total_mass() const {

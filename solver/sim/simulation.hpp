@@ -25,6 +25,9 @@ struct SimulationSetup {
   RollingModel rolling = RollingModel::kNone;
   CohesionModel cohesion = CohesionModel::kNone;
   bool cohesion_reduces_limits = false;
+  /// A separated pair keeps its tangential spring until the next neighbour-list rebuild (LIGGGHTS 3.8); false:
+  /// forgotten at separation. The rolling spring is forgotten at separation either way.
+  bool shear_memory_until_rebuild = false;
   /// Capillary liquid bridges between particles (candidate extension; off by default, no wall bridges).
   contact::CapillaryConstants capillary;
   Vec3 gravity = Vec3(0, 0, -9.81);  ///< m/s^2
@@ -65,6 +68,8 @@ class Simulation {
   void refresh();
 
   void set_wall_active(int wall, bool active);
+  /// Every particle-wall contact forgets its springs (the contacts themselves are found again next step).
+  void clear_wall_memory();
   const std::vector<RectWall>& walls() const { return setup_.walls; }
 
   /// Sum of the forces the particles exert on each wall in the last force evaluation, N.
@@ -72,6 +77,8 @@ class Simulation {
   /// Largest overlap / smaller radius of the last force evaluation.
   double max_overlap_fraction() const { return max_overlap_fraction_; }
   std::int64_t rebuild_count() const { return rebuilds_; }
+  /// Particle pairs whose contact memory (tangential or rolling spring) is not zero, touching or not.
+  std::int64_t pairs_with_memory() const;
   std::size_t pair_count() const { return nlist_.neighbors.size(); }
 
   double kinetic_energy_translational() const;

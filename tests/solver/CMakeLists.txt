@@ -4,11 +4,13 @@ add_executable(solver_tests
   case_file_test.cpp
   contact_batch_test.cpp
   contact_invariance_test.cpp
+  contact_memory_test.cpp
   drawdown_test.cpp
   energy_test.cpp
   guards_test.cpp
   hertz_impact_test.cpp
   liggghts_io_test.cpp
+  liggghts_packing_test.cpp
   neighbor_list_test.cpp
   oblique_impact_test.cpp
   restitution_test.cpp
