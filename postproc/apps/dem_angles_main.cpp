@@ -17,7 +17,9 @@
 #include "postproc/io/case_geometry.hpp"
 #include "postproc/io/liggghts_dump.hpp"
 #include "postproc/io/run_file.hpp"
+#include "postproc/particles/particle_profiles.hpp"
 #include "postproc/particles/synthetic_heap.hpp"
+#include "solver/geometry/frame.hpp"
 
 namespace pp = dd::postproc;
 namespace fs = std::filesystem;
@@ -40,18 +42,29 @@ std::pair<double, double> parse_pair(const std::string& s, const std::string& wh
   }
 }
 
-pp::Particles load_particles(const std::string& path, const std::string& snapshot, dd::ApparatusGeometry* geo) {
+/// --frame-offset DX,DY,DZ: three finite numbers (metres), else InputError naming the option.
+Eigen::Vector3d parse_frame_offset(const std::string& s) {
+  std::string problem;
+  const auto v = dd::parse_frame_offset(s, &problem);
+  if (!v) throw pp::InputError("--frame-offset", problem);
+  return *v;
+}
+
+pp::Particles load_particles(const std::string& path, const std::string& snapshot, dd::ApparatusGeometry* geo,
+                             const Eigen::Vector3d& frame_offset_m) {
   if (pp::looks_like_hdf5(path)) {
     pp::RunSnapshot s = pp::read_run_file(path, snapshot);
     if (geo) *geo = s.geometry;
     return s.particles;
   }
   if (!fs::exists(path)) throw pp::IoError(path, "no such file");
-  return pp::read_liggghts_dump(path, snapshot.empty() ? -1 : std::stol(snapshot)).particles;
+  pp::Particles p = pp::read_liggghts_dump(path, snapshot.empty() ? -1 : std::stol(snapshot)).particles;
+  pp::apply_frame_offset(p, frame_offset_m);
+  return p;
 }
 
 struct Common {
-  std::string case_path, calib_path, snapshot, fit_range = "0.2,0.8";
+  std::string case_path, calib_path, snapshot, fit_range = "0.2,0.8", frame_offset;
   double opening_mm = 0;
 };
 
@@ -69,6 +82,8 @@ int main(int argc, char** argv) {
   app.add_option("inputs", inputs, "run files (.h5), LIGGGHTS dumps, photos (.png .jpg .bmp) or folders of them");
   app.add_option("--case", co.case_path, "case file (TOML) whose [apparatus] table gives the geometry");
   app.add_option("--calib", co.calib_path, "photo calibration file (TOML, docs/angles.md)");
+  app.add_option("--frame-offset", co.frame_offset, "LIGGGHTS dumps in their own frame: DX,DY,DZ (m), the position "
+                 "in the dump's frame of our origin (slot centre, mid-depth, top of the upper floor); default 0,0,0");
   app.add_option("--snapshot", co.snapshot, "run file: snapshot name or label (default /snapshots@final); dump: timestep");
   app.add_option("--fit-range", co.fit_range, "fitted part of the heap/crater height, fractions LO,HI")->capture_default_str();
   app.add_option("--opening-mm", co.opening_mm, "slot width in mm (photos; default from the file name '<N>mm', "
@@ -126,6 +141,7 @@ int main(int argc, char** argv) {
     mo.photo.fit.range_lo = lo;
     mo.photo.fit.range_hi = hi;
     mo.photo.fit.validate();
+    if (!co.frame_offset.empty()) mo.frame_offset_m = parse_frame_offset(co.frame_offset);
     mo.case_path = co.case_path;
     mo.calib_path = co.calib_path;
     mo.snapshot = co.snapshot;
@@ -162,7 +178,7 @@ int main(int argc, char** argv) {
     }
     if (*render) {
       dd::ApparatusGeometry g;
-      const pp::Particles p = load_particles(r_in, co.snapshot, &g);
+      const pp::Particles p = load_particles(r_in, co.snapshot, &g, mo.frame_offset_m);
       if (!co.case_path.empty()) g = pp::load_case_geometry(co.case_path);
       pp::Calibration used;
       const pp::Calibration cam = co.calib_path.empty() ? pp::Calibration{} : pp::load_calibration(co.calib_path);
@@ -182,7 +198,8 @@ int main(int argc, char** argv) {
       const cv::Mat photo = pp::load_image(f_photo);
       const pp::PhotoMeasurement pm = pp::measure_photo(photo, cal, g, mo.photo, f_photo);
       dd::ApparatusGeometry sim_g = g;
-      const pp::Particles p = load_particles(f_sim, co.snapshot, pp::looks_like_hdf5(f_sim) ? &sim_g : nullptr);
+      const pp::Particles p =
+          load_particles(f_sim, co.snapshot, pp::looks_like_hdf5(f_sim) ? &sim_g : nullptr, mo.frame_offset_m);
       const cv::Mat sim = pp::render_snapshot(p, sim_g, &cal, photo.size(), nullptr);
       const pp::PhotoMeasurement sm = pp::measure_photo(sim, cal, sim_g, mo.photo, f_sim);
       const cv::Mat fig = pp::side_by_side(pp::annotate_drawdown(photo, cal, pm.angles, "experiment"), "experiment: " + fs::path(f_photo).filename().string(),
@@ -210,6 +227,7 @@ int main(int argc, char** argv) {
       else if (!out_dir.empty()) o.annotate_path = (fs::path(out_dir) / (fs::path(f).stem().string() + "_annotated.png")).string();
       try {
         const auto r = pp::measure_file(f, o);
+        for (const std::string& note : pp::measurement_notes(r)) std::cerr << "dem-angles: " << note << "\n";
         rows.insert(rows.end(), r.begin(), r.end());
       } catch (const pp::Error& e) {
         if (!keep_going) throw;

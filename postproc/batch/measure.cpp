@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <regex>
 
@@ -20,7 +21,9 @@ namespace fs = std::filesystem;
 namespace {
 
 std::vector<ResultRow> rows_from(const DrawdownAngles& a, const std::string& file, const std::string& kind,
-                                 double opening_mm, std::optional<double> mass_loss) {
+                                 double opening_mm, std::optional<double> mass_loss,
+                                 std::optional<std::size_t> particles = std::nullopt,
+                                 std::optional<std::size_t> outside = std::nullopt) {
   std::vector<ResultRow> out;
   for (const SideAngle& s : a.sides) {
     ResultRow r;
@@ -35,6 +38,8 @@ std::vector<ResultRow> rows_from(const DrawdownAngles& a, const std::string& fil
     r.n_points = s.n_points;
     r.flag = s.flag;
     r.mass_loss_kg = mass_loss;
+    r.particles = particles;
+    r.particles_outside = outside;
     out.push_back(r);
   }
   return out;
@@ -50,7 +55,7 @@ std::vector<ResultRow> measure_particles(const Particles& p, ApparatusGeometry g
     const cv::Mat view = render_snapshot(p, g, nullptr, {}, &cam);
     save_image(o.annotate_path, annotate_drawdown(view, cam, a, fs::path(file).filename().string()));
   }
-  return rows_from(a, file, kind, 1000.0 * g.slot_width_m, mass_loss);
+  return rows_from(a, file, kind, 1000.0 * g.slot_width_m, mass_loss, p.size(), count_outside_apparatus(p, g));
 }
 
 bool is_input_file(const fs::path& p) {
@@ -68,6 +73,36 @@ std::optional<double> opening_from_name(const std::string& path) {
   const std::string name = fs::path(path).filename().string();
   if (std::regex_search(name, m, re)) return std::stod(m[1].str());
   return std::nullopt;
+}
+
+bool sparse_fit(const ResultRow& r) {
+  if (r.quantity != "shear" && r.quantity != "aor") return false;
+  if (r.flag == "too_few_points") return true;
+  return r.flag.empty() && std::isfinite(r.angle_deg) && r.n_points < kMinStableFitPoints;
+}
+
+std::vector<std::string> measurement_notes(const std::vector<ResultRow>& rows) {
+  std::vector<std::string> out;
+  if (rows.empty()) return out;
+  const ResultRow& first = rows.front();
+  if (first.particles && first.particles_outside && *first.particles_outside > 0) {
+    char pct[32];
+    std::snprintf(pct, sizeof pct, "%.3g", 100.0 * static_cast<double>(*first.particles_outside) /
+                                               static_cast<double>(std::max<std::size_t>(1, *first.particles)));
+    out.push_back("note: " + first.file + ": " + std::to_string(*first.particles_outside) + " of " +
+                  std::to_string(*first.particles) + " particles (" + pct +
+                  " %) outside the apparatus, not measured (see --frame-offset)");
+  }
+  for (const ResultRow& r : rows) {
+    if (!sparse_fit(r)) continue;
+    const std::string what = (r.quantity == "shear" ? "crater wall " : "heap flank ") + r.side;
+    if (r.flag == "too_few_points")
+      out.push_back("warning: " + r.file + ": " + what + ": too few points to fit (fewer than 4), angle n/a");
+    else
+      out.push_back("warning: " + r.file + ": " + what + " fitted on " + std::to_string(r.n_points) +
+                    " points (fewer than " + std::to_string(kMinStableFitPoints) + "): the angle is not stable");
+  }
+  return out;
 }
 
 std::vector<std::string> expand_inputs(const std::vector<std::string>& paths) {
@@ -130,7 +165,8 @@ std::vector<ResultRow> measure_file(const std::string& path, const MeasureOption
       step = std::strtol(o.snapshot.c_str(), &end, 10);
       if (*end != '\0') throw InputError(path, "--snapshot for a dump must be a timestep number, got '" + o.snapshot + "'");
     }
-    const DumpFrame f = read_liggghts_dump(path, step);
+    DumpFrame f = read_liggghts_dump(path, step);
+    apply_frame_offset(f.particles, o.frame_offset_m);
     const ApparatusGeometry g = o.case_path.empty() ? ApparatusGeometry{} : load_case_geometry(o.case_path);
     return measure_particles(f.particles, g, path, "dump", o, std::nullopt);
   }

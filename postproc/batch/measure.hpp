@@ -26,6 +26,8 @@ struct MeasureOptions {
   PhotoOptions photo;
   SurfaceOptions surface;
   std::string annotate_path;     ///< write the annotated PNG here ("" = none)
+  /// LIGGGHTS dumps only: the position of our origin in the dump's frame, m (ours = dump - offset; --frame-offset).
+  Eigen::Vector3d frame_offset_m = Eigen::Vector3d::Zero();
 };
 
 /// One table row: a file and side.
@@ -41,7 +43,21 @@ struct ResultRow {
   std::size_t n_points = 0;
   std::string flag;
   std::optional<double> mass_loss_kg;
+  std::optional<std::size_t> particles;          ///< particles in the snapshot (run files, dumps)
+  std::optional<std::size_t> particles_outside;  ///< of those, centres in neither box (not measured)
 };
+
+/// A crater wall or heap flank fitted on fewer points than this (inliers of the final fit) is reported, but
+/// dem-angles warns that its angle is not stable (docs/angles.md).
+constexpr std::size_t kMinStableFitPoints = 6;
+
+/// True for a shear or AOR row whose fit had too few points for a stable angle: flag too_few_points, or a valid
+/// angle on fewer than kMinStableFitPoints points. Rows flagged no_crater or heap_too_small are not sparse fits.
+bool sparse_fit(const ResultRow& row);
+
+/// The one-line stderr notes for the rows of one file: particles outside the apparatus (if any) and each sparse
+/// fit. Each string is one line without the trailing newline.
+std::vector<std::string> measurement_notes(const std::vector<ResultRow>& rows_of_one_file);
 
 /// Opening from a file name: the first "<number>mm" (e.g. wetsand_120mm_run2.jpg -> 120); nullopt if none.
 std::optional<double> opening_from_name(const std::string& path);

@@ -90,11 +90,14 @@ std::vector<OpeningAggregate> aggregate_by_opening(const std::vector<ResultRow>&
 
 std::string rows_to_csv(const std::vector<ResultRow>& rows) {
   std::ostringstream s;
-  s << "file,kind,opening_mm,quantity,side,angle_deg,uncertainty_deg,r2,n_points,flag,mass_loss_kg\n";
+  s << "file,kind,opening_mm,quantity,side,angle_deg,uncertainty_deg,r2,n_points,flag,mass_loss_kg,particles,"
+       "particles_outside\n";
+  auto count = [](const std::optional<std::size_t>& n) { return n ? std::to_string(*n) : std::string(); };
   for (const auto& r : rows)
     s << csv_field(r.file) << ',' << r.kind << ',' << num(r.opening_mm, 1) << ',' << r.quantity << ',' << r.side
       << ',' << num(r.angle_deg) << ',' << num(r.uncertainty_deg) << ',' << num(r.r2, 4) << ',' << r.n_points << ','
-      << r.flag << ',' << (r.mass_loss_kg ? num(*r.mass_loss_kg) : "") << '\n';
+      << r.flag << ',' << (r.mass_loss_kg ? num(*r.mass_loss_kg) : "") << ',' << count(r.particles) << ','
+      << count(r.particles_outside) << '\n';
   return s.str();
 }
 
@@ -121,7 +124,9 @@ std::string to_json(const std::vector<ResultRow>& rows, const std::vector<Openin
       << ", \"side\": " << json_str(r.side) << ", \"angle_deg\": " << json_num(r.angle_deg)
       << ", \"uncertainty_deg\": " << json_num(r.uncertainty_deg) << ", \"r2\": " << json_num(r.r2)
       << ", \"n_points\": " << r.n_points << ", \"flag\": " << json_str(r.flag)
-      << ", \"mass_loss_kg\": " << (r.mass_loss_kg ? json_num(*r.mass_loss_kg) : "null") << "}";
+      << ", \"mass_loss_kg\": " << (r.mass_loss_kg ? json_num(*r.mass_loss_kg) : "null")
+      << ", \"particles\": " << (r.particles ? std::to_string(*r.particles) : "null")
+      << ", \"particles_outside\": " << (r.particles_outside ? std::to_string(*r.particles_outside) : "null") << "}";
   }
   s << "\n  ],\n  \"by_opening\": [";
   for (std::size_t i = 0; i < agg.size(); ++i) {

@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "postproc/errors.hpp"
+#include "solver/geometry/frame.hpp"
 
 namespace dd::postproc {
 
@@ -96,6 +97,17 @@ void BandOptions::validate() const {
   if (!bad.str().empty()) throw InputError("options", bad.str());
 }
 
+std::size_t count_outside_apparatus(const Particles& p, const ApparatusGeometry& g) {
+  std::size_t n = 0;
+  for (const auto& x : p.position_m) n += apparatus_region(g, x) == ApparatusRegion::outside ? 1 : 0;
+  return n;
+}
+
+void apply_frame_offset(Particles& p, const Eigen::Vector3d& offset_m) {
+  if (offset_m.isZero(0.0)) return;
+  for (auto& x : p.position_m) x -= offset_m;
+}
+
 DrawdownProfiles profiles_from_particles(const Particles& p, const ApparatusGeometry& g, const BandOptions& opt) {
   opt.validate();
   if (p.size() == 0) throw InputError(p.source, "snapshot holds no particles");
@@ -114,11 +126,12 @@ DrawdownProfiles profiles_from_particles(const Particles& p, const ApparatusGeom
     if (iso[i]) continue;
     const Eigen::Vector3d& x = p.position_m[i];
     const double r = p.radius_m[i];
-    if (x.z() > 0.0 && std::abs(x.x()) < hw && std::abs(x.y()) < hd) {
+    const ApparatusRegion where = apparatus_region(g, x);
+    if (where == ApparatusRegion::upper_box) {
       tops.push_back({x.x(), x.y(), x.z() + r});
       if (x.x() < 0.0) left.push_back({x.z(), x.y(), x.x() + r});
       else right.push_back({x.z(), x.y(), -(x.x() - r)});
-    } else if (x.z() < 0.0 && x.z() > g.lower_floor_z_m() && std::abs(x.x()) < lw && std::abs(x.y()) < ld) {
+    } else if (where == ApparatusRegion::lower_box) {
       heap.push_back({x.x(), x.y(), x.z() + r});
     }
   }

@@ -20,4 +20,12 @@ struct BandOptions {
 DrawdownProfiles profiles_from_particles(const Particles& particles, const ApparatusGeometry& geometry,
                                          const BandOptions& options);
 
+/// Particles whose centre lies in neither box (dd::apparatus_region, solver/geometry/frame.hpp): beside the boxes,
+/// below the lower floor, or outside the depth. The profiles do not read them.
+std::size_t count_outside_apparatus(const Particles& particles, const ApparatusGeometry& geometry);
+
+/// Moves particles from a foreign frame into ours: x -= offset_m, where offset_m is the position of our origin in
+/// their frame (dem-angles --frame-offset).
+void apply_frame_offset(Particles& particles, const Eigen::Vector3d& offset_m);
+
 }  // namespace dd::postproc

@@ -62,6 +62,18 @@ Handle& Handle::operator=(Handle&& o) noexcept {
   return *this;
 }
 
+void Handle::close() {
+  if (id_ < 0) return;
+  const hid_t id = id_;
+  id_ = -1;
+  herr_t status = 0;
+  switch (H5Iget_type(id)) {
+    case H5I_FILE: status = H5Fclose(id); break;
+    default: close_any(id); break;
+  }
+  check(status, "close");
+}
+
 Handle::~Handle() {
   if (id_ >= 0) close_any(id_);
 }

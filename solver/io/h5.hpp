@@ -21,6 +21,8 @@ class Handle {
   Handle& operator=(Handle&& o) noexcept;
   ~Handle();
   hid_t get() const { return id_; }
+  /// Closes now (a file: flushes it) and throws IoError if that fails; the destructor's close cannot report.
+  void close();
   operator hid_t() const { return id_; }
 
  private:

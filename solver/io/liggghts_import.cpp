@@ -98,11 +98,20 @@ double bed_height(const CaseConfig& c, const Snapshot& s) {
 
 }  // namespace
 
-std::vector<DumpFrame> read_dump_custom(const std::string& path) {
+std::vector<DumpFrame> read_dump_custom(const std::string& path, DumpColumns need) {
   LineReader r(path);
   std::vector<DumpFrame> frames;
   std::string line;
-  static const char* kRequired[] = {"id", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz", "radius"};
+  // Canonical column, accepted alternative (xu: unwrapped; diameter: halved), needed in kPositions mode too.
+  struct Col {
+    const char* name;
+    const char* alt;
+    bool positional;
+  };
+  static const Col kCols[] = {{"id", nullptr, true},         {"x", "xu", true},           {"y", "yu", true},
+                              {"z", "zu", true},             {"vx", nullptr, false},      {"vy", nullptr, false},
+                              {"vz", nullptr, false},        {"omegax", nullptr, false}, {"omegay", nullptr, false},
+                              {"omegaz", nullptr, false},    {"radius", "diameter", true}};
   while (r.next(line)) {
     if (trim(line).empty()) continue;
     if (trim(line) != "ITEM: TIMESTEP") r.fail("expected 'ITEM: TIMESTEP', found '" + line + "'");
@@ -122,11 +131,22 @@ std::vector<DumpFrame> read_dump_custom(const std::string& path) {
     const auto cols = split(line.substr(11));
     std::map<std::string, std::size_t> col;
     for (std::size_t k = 0; k < cols.size(); ++k) col[cols[k]] = k;
+    constexpr std::size_t kAbsent = static_cast<std::size_t>(-1);
     std::size_t idx[11];
+    bool diameter = false;
     for (int k = 0; k < 11; ++k) {
-      auto it = col.find(kRequired[k]);
-      if (it == col.end()) r.fail(std::string("column '") + kRequired[k] + "' missing in '" + line + "'");
-      idx[k] = it->second;
+      auto it = col.find(kCols[k].name);
+      if (it == col.end() && kCols[k].alt) {
+        it = col.find(kCols[k].alt);
+        if (it != col.end() && k == 10) diameter = true;
+      }
+      if (it != col.end()) {
+        idx[k] = it->second;
+      } else if (need == DumpColumns::kPositions && !kCols[k].positional) {
+        idx[k] = kAbsent;  // velocities not needed: zero
+      } else {
+        r.fail(std::string("column '") + kCols[k].name + "' missing in '" + line + "'");
+      }
     }
     for (std::int64_t a = 0; a < n; ++a) {
       r.require(line, "atom " + std::to_string(a + 1) + " of " + std::to_string(n));
@@ -134,17 +154,24 @@ std::vector<DumpFrame> read_dump_custom(const std::string& path) {
       if (tok.size() != cols.size())
         r.fail("expected " + std::to_string(cols.size()) + " values, found " + std::to_string(tok.size()));
       double v[11];
-      for (int k = 0; k < 11; ++k)
+      for (int k = 0; k < 11; ++k) {
+        if (idx[k] == kAbsent) {
+          v[k] = 0.0;
+          continue;
+        }
         if (!parse_double(tok[idx[k]], v[k]) || !std::isfinite(v[k]))
-          r.fail(std::string("bad value '") + tok[idx[k]] + "' in column " + kRequired[k]);
+          r.fail(std::string("bad value '") + tok[idx[k]] + "' in column " + cols[idx[k]]);
+      }
       std::int64_t id = 0;
       if (!parse_int(tok[idx[0]], id)) r.fail("bad id '" + tok[idx[0]] + "'");
+      if (diameter) v[10] *= 0.5;
       if (v[10] <= 0) r.fail("radius must be positive");
       f.id.push_back(id);
       f.x.emplace_back(v[1], v[2], v[3]);
       f.v.emplace_back(v[4], v[5], v[6]);
       f.w.emplace_back(v[7], v[8], v[9]);
       f.radius.push_back(v[10]);
+      f.line.push_back(r.line_no());
     }
     frames.push_back(std::move(f));
   }
@@ -229,7 +256,7 @@ RunResult import_liggghts_run(const CaseConfig& c, const LiggghtsImportInputs& i
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return f.id[a] < f.id[b]; });
     for (std::size_t i : order) {
       s.id.push_back(f.id[i] - 1);  // LIGGGHTS ids start at 1
-      s.x.push_back(f.x[i]);
+      s.x.push_back(f.x[i] - in.frame_offset_m);
       s.v.push_back(f.v[i]);
       s.w.push_back(f.w[i]);
       s.radius.push_back(f.radius[i]);
@@ -275,6 +302,68 @@ RunResult import_liggghts_run(const CaseConfig& c, const LiggghtsImportInputs& i
                                                  std::isfinite(m.ke_rotational_j[k]) ? m.ke_rotational_j[k] : 0.0);
   }
   return r;
+}
+
+std::string settled_dump_file(const LiggghtsImportInputs& in) {
+  if (in.snapshot_files.empty()) throw ConfigError("the export info lists no snapshot");
+  for (std::size_t k = 0; k < in.snapshot_labels.size() && k < in.snapshot_files.size(); ++k)
+    if (in.snapshot_labels[k] == "settled") return in.snapshot_files[k];
+  return in.snapshot_files.front();
+}
+
+Packing packing_from_dump(const CaseConfig& c, const std::string& path, const Vec3& offset, std::int64_t timestep) {
+  const auto frames = read_dump_custom(path, DumpColumns::kPositions);
+  const DumpFrame* f = &frames.back();
+  if (timestep >= 0) {
+    f = nullptr;
+    for (const auto& fr : frames)
+      if (fr.timestep == timestep) f = &fr;
+    if (!f) throw ConfigError(path + ": no frame with timestep " + std::to_string(timestep));
+  }
+  if (f->id.empty()) throw ConfigError(path + ": timestep " + std::to_string(f->timestep) + " holds no atoms");
+  const double rmin = min_radius(c.particles), rmax = max_radius(c.particles);
+  constexpr double kDigits = 5e-6;  // half a unit of the 6th significant digit, relative
+  const auto& a = c.apparatus;
+  const double hw = 0.5 * a.upper_width_m, hd = 0.5 * a.upper_depth_m, tol = c.guards.max_overlap_fraction;
+  auto where = [&](std::size_t i) {
+    std::ostringstream os;
+    os << path << ":" << f->line[i] << ": atom id " << f->id[i];
+    return os.str();
+  };
+  auto g6 = [](double v) {
+    std::ostringstream os;
+    os.precision(6);
+    os << v;
+    return os.str();
+  };
+  std::vector<std::size_t> order(f->id.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t p, std::size_t q) { return f->id[p] < f->id[q]; });
+  Packing out;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const std::size_t i = order[k];
+    if (k > 0 && f->id[i] == f->id[order[k - 1]]) throw ConfigError(where(i) + ": the id appears twice in the frame");
+    double r = f->radius[i];
+    if (r < rmin * (1 - kDigits) || r > rmax * (1 + kDigits))
+      throw ConfigError(where(i) + ": radius " + g6(r) + " m is outside the case's distribution [" + g6(rmin) + ", " +
+                        g6(rmax) + "] m");
+    r = std::clamp(r, rmin, rmax);
+    const Vec3 x = f->x[i] - offset;
+    const bool centre_in = std::abs(x.x()) <= hw && std::abs(x.y()) <= hd && x.z() >= 0.0;
+    const double reach = std::max({std::abs(x.x()) + r - hw, std::abs(x.y()) + r - hd, r - x.z()});
+    if (!centre_in || reach > tol * r) {
+      std::ostringstream os;
+      os << where(i) << ": centre (" << g6(x.x()) << ", " << g6(x.y()) << ", " << g6(x.z()) << ") m in our frame "
+         << (centre_in ? "is inside the upper box, but the sphere reaches " + g6(reach) + " m into a wall (more than "
+                             "guards.max_overlap_fraction = " + g6(tol) + " of its radius)"
+                       : std::string("lies outside the upper box"))
+         << " (|x| <= " << g6(hw) << ", |y| <= " << g6(hd) << ", z >= 0 m); check --frame-offset and the case";
+      throw ConfigError(os.str());
+    }
+    out.particles.add(f->id[i] - 1, x, r, c.particles.density_kg_m3);  // LIGGGHTS ids start at 1
+    out.fill_top_z_m = std::max(out.fill_top_z_m, x.z() + r);
+  }
+  return out;
 }
 
 }  // namespace dd::io

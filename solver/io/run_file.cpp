@@ -113,6 +113,7 @@ void write_run_file(const std::string& path, const CaseConfig& c, const RunResul
       h5::write_attr(s, "mass_lower_kg", r.mass_lower_kg);
       h5::write_attr(s, "flow_state", std::string(r.status != "ok" ? "unknown" : (r.arching ? "arching" : "flow")));
       h5::write_attr(s, "status", r.status);
+      h5::write_attr(s, "stop_reason", r.stop_reason);
       h5::write_attr(s, "message", r.message);
     }
   } catch (...) {
@@ -135,6 +136,7 @@ void write_packing(const std::string& path, const CaseConfig& c, const Particles
     h5::write_dataset(f, "id", p.id);
     h5::write_dataset(f, "position_m", p.x);
     h5::write_dataset(f, "radius_m", p.radius);
+    f.close();  // renamed into place only after a successful close
   } catch (...) {
     std::error_code ec;
     std::filesystem::remove(part, ec);
