@@ -4,7 +4,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mkdir -p out
-build/dem-run data/cases/small.toml --out out/small.h5
+# Up to 4 s of flow: the run ends once the discharge has ended and the heap is at rest (docs/case-file.md,
+# "End of the run"), after about 2.2 s; the bundled case's own 0.8 s keeps the tests short.
+build/dem-run data/cases/small.toml --set time.flow_time_s=4 --out out/small.h5
 if [[ -x build/dem-angles ]]; then
   build/dem-angles out/small.h5 --annotate out/small_angles.png --csv out/small_angles.csv
 fi

@@ -66,9 +66,11 @@ int run(const Options& o) {
   try {
     const dd::RunResult r = dd::run_drawdown(c, ro);
     const double pct = r.mass_initial_kg > 0 ? 100.0 * r.mass_loss_kg / r.mass_initial_kg : 0.0;
-    std::printf("dem-run: %s | mass loss %.4g kg of %.4g kg (%.1f %%) | lower box %.4g kg | %lld particles, %lld steps, "
-                "dt %.3g s | wall %.1f s (loop %.2f s) on %d threads%s -> %s\n",
-                r.arching ? "arching" : "flow", r.mass_loss_kg, r.mass_initial_kg, pct, r.mass_lower_kg,
+    const double flowed_s = r.end_time_s - r.flap_open_time_s;
+    std::printf("dem-run: %s | mass loss %.4g kg of %.4g kg (%.1f %%) | lower box %.4g kg | ended after %.3g s of flow "
+                "(%s) | %lld particles, %lld steps, dt %.3g s | wall %.1f s (loop %.2f s) on %d threads%s -> %s\n",
+                r.arching ? "arching" : "flow", r.mass_loss_kg, r.mass_initial_kg, pct, r.mass_lower_kg, flowed_s,
+                r.stop_reason == "discharge_ended" ? "discharge ended" : "time.flow_time_s reached",
                 static_cast<long long>(r.particle_count), static_cast<long long>(r.steps), r.dt_s, r.wall_time_s,
                 r.loop_time_s, r.threads, r.settled ? "" : " (bed not settled when the flaps opened)", ro.out_path.c_str());
     return dd::kExitOk;

@@ -81,6 +81,14 @@ struct TimeSpec {
   double flow_time_s = 1.0;  ///< simulated time after the flaps open
 };
 
+/// When a run ends before time.flow_time_s: the discharge has ended (docs/case-file.md, "End of the run").
+struct StopSpec {
+  bool when_discharged = true;
+  double hold_time_s = 0.3;                ///< the quiet conditions held this long, s
+  double ke_per_mass_j_kg = 1e-4;          ///< KE_translational / mass of all particles below this, J/kg
+  double mass_rate_fraction_per_s = 0.002; ///< upper box mass lost over the hold time, per s, / initial mass
+};
+
 struct OutputSpec {
   double loadcell_interval_s = 0.005;
   std::vector<double> snapshot_times_s;  ///< after opening; the settled state and the end always
@@ -109,6 +117,7 @@ struct CaseConfig {
   ApparatusGeometry apparatus;
   FillSpec fill;
   TimeSpec time;
+  StopSpec stop;
   OutputSpec output;
   GuardSpec guards;
 

@@ -260,6 +260,10 @@ CaseConfig build_config(toml::table& t) {
   c.time.rayleigh_fraction = num(t, "time.rayleigh_fraction");
   c.time.dt_s = num(t, "time.dt_s");
   c.time.flow_time_s = num(t, "time.flow_time_s");
+  c.stop.when_discharged = flag(t, "stop.when_discharged");
+  c.stop.hold_time_s = num(t, "stop.hold_time_s");
+  c.stop.ke_per_mass_j_kg = num(t, "stop.ke_per_mass_j_kg");
+  c.stop.mass_rate_fraction_per_s = num(t, "stop.mass_rate_fraction_per_s");
   auto& o = c.output;
   o.loadcell_interval_s = num(t, "output.loadcell_interval_s");
   o.snapshot_times_s = list(t, "output.snapshot_times_s");

@@ -116,7 +116,18 @@ std::vector<KeySpec> build() {
 
       opt("time.rayleigh_fraction", KeyKind::kDouble, "0.15", 0, 1, "time step as a fraction of the Rayleigh time", true),
       opt("time.dt_s", KeyKind::kDouble, "0.0", 0, 1, "explicit time step, s; 0 = from rayleigh_fraction"),
-      req("time.flow_time_s", KeyKind::kDouble, 0, 1000, "simulated time after the flaps open, s"),
+      req("time.flow_time_s", KeyKind::kDouble, 0, 1000,
+          "simulated time after the flaps open, s: the longest a run flows (see stop.when_discharged)"),
+
+      opt("stop.when_discharged", KeyKind::kBool, "true", -kInf, kInf,
+          "end the run before time.flow_time_s once the discharge has ended (docs/case-file.md, \"End of the run\")"),
+      opt("stop.hold_time_s", KeyKind::kDouble, "0.3", 0, 100,
+          "the discharge has ended when the quiet conditions below held for this long, s", true),
+      opt("stop.ke_per_mass_j_kg", KeyKind::kDouble, "1e-4", 0, 1000,
+          "quiet: translational kinetic energy per mass of all particles below this, J/kg", true),
+      opt("stop.mass_rate_fraction_per_s", KeyKind::kDouble, "0.002", 0, 1,
+          "quiet: the upper box loses less than this fraction of its initial mass per second over the hold time",
+          true),
 
       opt("output.loadcell_interval_s", KeyKind::kDouble, "0.005", 0, 100, "load-cell sample interval, s", true),
       opt("output.snapshot_times_s", KeyKind::kDoubleList, "[]", 0, 1000,

@@ -21,7 +21,7 @@
 namespace dd {
 namespace {
 
-constexpr char kCheckpointMagic[9] = "DDCKPT01";
+constexpr char kCheckpointMagic[9] = "DDCKPT02";
 
 /// Driver bookkeeping that a checkpoint must carry besides the particle state.
 struct DriverState {
@@ -35,6 +35,8 @@ struct DriverState {
   double fill_top = 0.0;
   double max_rot_ke_settle = 0.0;
   double settled_bed_height = 0.0;
+  double quiet_since_t = -1.0;   ///< since when the stop's quiet conditions hold (-1: they do not)
+  double quiet_since_mass = 0.0; ///< upper box mass then, kg
 };
 
 void save_snapshot(io::BinaryWriter& w, const Snapshot& s) {
@@ -183,11 +185,17 @@ class Runner {
     } else if (t >= st_.t_open + c_.time.flow_time_s - 0.5 * sim_->dt_s()) {
       sample_loadcell();
       take_snapshot("end");
+      res_.stop_reason = "flow_time";
       return true;
     }
     if (t >= st_.next_sample_t) {
       sample_loadcell();
       st_.next_sample_t += c_.output.loadcell_interval_s;
+      if (st_.phase == 1 && c_.stop.when_discharged && discharge_ended(t)) {
+        take_snapshot("end");
+        res_.stop_reason = "discharge_ended";
+        return true;
+      }
     }
     while (st_.phase == 1 && st_.next_snapshot < static_cast<std::int64_t>(snap_times_.size()) &&
            t >= st_.t_open + snap_times_[static_cast<std::size_t>(st_.next_snapshot)]) {
@@ -196,6 +204,33 @@ class Runner {
       take_snapshot(label);
       ++st_.next_snapshot;
     }
+    return false;
+  }
+
+  /// The stop criterion at a load-cell sample (docs/case-file.md, "End of the run"): the particles' translational
+  /// kinetic energy per mass has stayed below stop.ke_per_mass_j_kg at every sample for stop.hold_time_s, and the upper box lost
+  /// less than stop.mass_rate_fraction_per_s of its initial mass per second over that time. A window whose mass
+  /// rate is too high starts again from this sample.
+  bool discharge_ended(double t) {
+    const auto& sp = c_.stop;
+    // Translational only: no rolling model resists spin about a contact normal, so a few particles lying alone or
+    // caged can spin for ever without moving (small.toml arched: 2e-4 J/kg of rotation from one at 237 rad/s).
+    const double ke = sim_->kinetic_energy_translational() / sim_->total_mass();
+    const double m = res_.loadcell.mass_upper_kg.back();
+    if (ke >= sp.ke_per_mass_j_kg) {
+      st_.quiet_since_t = -1.0;
+      return false;
+    }
+    if (st_.quiet_since_t < 0) {
+      st_.quiet_since_t = t;
+      st_.quiet_since_mass = m;
+      return false;
+    }
+    const double held = t - st_.quiet_since_t;
+    if (held < sp.hold_time_s) return false;
+    if ((st_.quiet_since_mass - m) / held < sp.mass_rate_fraction_per_s * st_.mass_initial) return true;
+    st_.quiet_since_t = t;
+    st_.quiet_since_mass = m;
     return false;
   }
 
@@ -422,6 +457,7 @@ RunResult run_drawdown(const CaseConfig& c, const RunOptions& opt) { return Runn
 void write_unstable_run_file(const CaseConfig& c, const std::string& path, const std::string& message, int threads) {
   RunResult r;
   r.status = "unstable";
+  r.stop_reason = "unstable";
   r.message = message;
   r.threads = threads;
   const auto ts = choose_time_step(c);

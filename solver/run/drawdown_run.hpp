@@ -56,6 +56,8 @@ struct RunResult {
   int threads = 1;
   double resumed_from_time_s = -1.0;
   double max_rotational_ke_settled_j = 0.0;  ///< largest rotational KE seen while the bed settled
+  /// Why the run ended: "flow_time" (time.flow_time_s after the opening) or "discharge_ended" (stop.*).
+  std::string stop_reason;
   LoadCellSeries loadcell;
   std::vector<Snapshot> snapshots;
 };
