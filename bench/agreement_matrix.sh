@@ -63,23 +63,23 @@ run_job() {  # ced aed_factor variant seed
     local d="$OUT/decks/$key"
     rm -rf "$d"
     # shellcheck disable=SC2086
-    "$BUILD/dem-run" "$CASE" $sets --export-liggghts "$d" > /dev/null
+    "$BUILD/dem-run" "$CASE" $sets --export-liggghts "$d" > /dev/null || return 1
     (cd "$d" && /usr/bin/time -f "%U %S" -o "$OUT/rows/$key.cpu" mpirun --allow-run-as-root \
        --mca mpi_yield_when_idle 1 -np 1 "$LIGGGHTS" -in in.drawdown > screen.txt 2>&1) ||
       { echo "LIGGGHTS failed in $d:"; tail -5 "$d/screen.txt"; return 1; }
     t1=$(date +%s.%N)
     "$BUILD/dem-import-liggghts" --dir "$d" --out "$h5.tmp" --ranks 1 \
-      --wall-time "$($PY -c "print($t1 - $t0)")" > /dev/null
+      --wall-time "$($PY -c "print($t1 - $t0)")" > /dev/null || return 1
     rm -f "$d"/*.dump  # the run file holds what the tables need
   else
     local vs
     vs=$(variant_sets "$var")
     # shellcheck disable=SC2086
     /usr/bin/time -f "%U %S" -o "$OUT/rows/$key.cpu" \
-      "$BUILD/dem-run" "$CASE" $sets $vs --threads 1 --quiet --out "$h5.tmp" > /dev/null
+      "$BUILD/dem-run" "$CASE" $sets $vs --threads 1 --quiet --out "$h5.tmp" > /dev/null || return 1
     t1=$(date +%s.%N)
   fi
-  mv "$h5.tmp" "$h5"
+  mv "$h5.tmp" "$h5" || return 1
   # CPU seconds (user + system) besides the wall time: the cost of a run even when the machine is shared.
   local cpu
   cpu=$(awk '{printf "%.1f", $1 + $2}' "$OUT/rows/$key.cpu")

@@ -1,6 +1,8 @@
 #include "io/liggghts_import.hpp"
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdlib>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -51,13 +53,13 @@ std::vector<std::string> split(const std::string& s) {
 }
 
 bool parse_double(const std::string& s, double& v) {
-  try {
-    std::size_t pos = 0;
-    v = std::stod(s, &pos);
-    return pos == s.size();
-  } catch (...) {
-    return false;
-  }
+  if (s.empty()) return false;
+  errno = 0;
+  char* end = nullptr;
+  v = std::strtod(s.c_str(), &end);
+  if (end != s.c_str() + s.size()) return false;
+  // Underflow is a value: LIGGGHTS writes denormals (e.g. -9.83131e-311 m/s for a particle at rest). Overflow is not.
+  return !(errno == ERANGE && std::abs(v) > 1.0);
 }
 
 bool parse_int(const std::string& s, std::int64_t& v) {

@@ -201,6 +201,14 @@ TEST_CASE("truncated or malformed dumps are refused with file and line", "[liggg
   bad.replace(bad.find("0.3 0.2"), 3, "abc");
   expect_error(bad, "x.dump:10: bad value 'abc' in column vz");
   bad = good;
+  bad.replace(bad.find("0.3 0.2"), 3, "1e999");
+  expect_error(bad, "x.dump:10: bad value '1e999' in column vz");
+  // A denormal, as LIGGGHTS writes for a particle at rest, is a number (strtod reports it as an underflow).
+  bad = good;
+  bad.replace(bad.find("0.3 0.2"), 3, "-9.83131e-311");
+  write(dir / "denormal.dump", bad);
+  CHECK_NOTHROW(dd::io::read_dump_custom((dir / "denormal.dump").string()));
+  bad = good;
   bad.replace(bad.find(" omegax"), 7, "");
   expect_error(bad, "column 'omegax' missing");
   bad = good;
