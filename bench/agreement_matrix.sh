@@ -35,7 +35,12 @@ variant_sets() {
     torque_projected) echo "--set contact.rolling_history=torque_projected" ;;
     torque_liggghts) echo "--set contact.rolling_history=torque_liggghts" ;;
     reduce) echo "--set contact.rolling_history=rotation --set contact.cohesion_reduces_limits=true" ;;
-    *) echo "unknown variant '$1' (allowed: liggghts rotation torque_projected torque_liggghts reduce)" >&2
+    rebuild) echo "--set contact.rolling_history=rotation --set contact.pair_memory_clearing=rebuild" ;;
+    wallreset) echo "--set contact.rolling_history=rotation --set contact.wall_memory_reset_at_opening=true" ;;
+    liggghts_memory) echo "--set contact.rolling_history=rotation --set contact.pair_memory_clearing=rebuild" \
+                          "--set contact.wall_memory_reset_at_opening=true" ;;
+    *) echo "unknown variant '$1' (allowed: liggghts rotation torque_projected torque_liggghts reduce rebuild" \
+            "wallreset liggghts_memory)" >&2
        return 2 ;;
   esac
 }
