@@ -1,0 +1,126 @@
+#!/usr/bin/env bash
+# The paper-case campaign (docs/paper-case.md): long dem-run runs listed in a plan file, one after another in the
+# background, each with checkpoints so that a stopped or killed campaign resumes where it was. Each finished run
+# adds one row with its provenance (commit, case, overrides, seed, threads, wall and simulated time, why it
+# stopped) and its results (mass loss, shear angle, AOR, flow state) to the results table, which is committed
+# at once, so that a fresh machine loses at most the runs in flight.
+#
+# Usage: bash scripts/paper-campaign.sh start [PLAN]   # start or resume in the background (returns at once)
+#        bash scripts/paper-campaign.sh status [PLAN]  # done / in flight (simulated time reached) / to do
+#        bash scripts/paper-campaign.sh stop           # checkpoint and stop the run in flight
+#        bash scripts/paper-campaign.sh run [PLAN]     # the same work in the foreground
+# PLAN (default scripts/paper-campaign.plan): one run per line, `NAME CASE [KEY=VALUE ...]` (dem-run --set
+# overrides); `#` starts a comment. Env: CAMPAIGN_DIR (run files, logs; default /work/campaign), THREADS (2),
+# RESULTS (default data/paper/campaign_results.csv), COMMIT_RESULTS (1: git-commit the table after each run).
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+BUILD=${BUILD:-$ROOT/build}
+CAMPAIGN_DIR=${CAMPAIGN_DIR:-/work/campaign}
+THREADS=${THREADS:-2}
+RESULTS=${RESULTS:-$ROOT/data/paper/campaign_results.csv}
+COMMIT_RESULTS=${COMMIT_RESULTS:-1}
+verb=${1:-status}
+PLAN=${2:-$ROOT/scripts/paper-campaign.plan}
+PIDFILE=$CAMPAIGN_DIR/campaign.pid
+LOG=$CAMPAIGN_DIR/campaign.log
+HEADER="name,case,overrides,seed,threads,commit,status,stop_reason,flow_state,mass_initial_kg,mass_loss_kg,shear_deg,aor_deg,flow_time_s,steps,particles,wall_s,finished_utc"
+
+[ -f "$PLAN" ] || { echo "plan file not found: $PLAN" >&2; exit 2; }
+mkdir -p "$CAMPAIGN_DIR"
+
+plan_lines() { sed -e 's/#.*//' -e '/^[[:space:]]*$/d' "$PLAN"; }
+is_done() { [ -f "$RESULTS" ] && cut -d, -f1 "$RESULTS" | grep -qx "$1"; }
+
+running() { [ -f "$PIDFILE" ] && kill -0 "$(cat "$PIDFILE")" 2> /dev/null; }
+
+record() {  # name case overrides run-file wall-seconds -> one row appended to RESULTS, then committed
+  local name=$1 case=$2 ov=$3 h5=$4 wall=$5 angles="$CAMPAIGN_DIR/$1.angles.csv"
+  "$BUILD/dem-angles" "$h5" --csv "$angles" > /dev/null 2>> "$LOG" || true
+  local row
+  row=$(/usr/bin/python3 - "$h5" "${angles%.csv}_by_opening.csv" <<'EOF'
+import csv, sys, h5py
+h5, by = sys.argv[1], sys.argv[2]
+with h5py.File(h5, "r") as f:
+    s, m = f["summary"].attrs, f["metadata"].attrs
+    g = lambda a, k, d="": (a[k].decode() if isinstance(a[k], bytes) else str(a[k])) if k in a else d
+    shear = aor = ""
+    try:
+        r = next(csv.DictReader(open(by)))
+        shear, aor = r["shear_deg_mean"], r["aor_deg_mean"]
+    except (OSError, StopIteration, KeyError):
+        pass
+    flow = float(m["end_time_s"]) - float(m["flap_open_time_s"]) if "end_time_s" in m else float("nan")
+    print(",".join([g(m, "seed"), g(m, "threads"), g(s, "status"), g(s, "stop_reason"), g(s, "flow_state"),
+                    "%.4f" % float(s["mass_initial_kg"]), "%.4f" % float(s["mass_loss_kg"]), shear, aor,
+                    "%.3f" % flow, g(m, "steps"), g(m, "particle_count")]))
+EOF
+)
+  IFS=, read -r seed threads status stop flow mi ml shear aor ft steps n <<< "$row"
+  [ -f "$RESULTS" ] || echo "$HEADER" > "$RESULTS"
+  echo "$name,$(basename "$case"),${ov// /;},$seed,$threads,$(git -C "$ROOT" rev-parse --short HEAD),$status,$stop,$flow,$mi,$ml,$shear,$aor,$ft,$steps,$n,$wall,$(date -u +%FT%TZ)" >> "$RESULTS"
+  if [ "$COMMIT_RESULTS" = 1 ]; then
+    git -C "$ROOT" add "$RESULTS" &&
+      git -C "$ROOT" commit -q -m "data/paper: campaign run $name finished (paper-campaign.sh)" -- "$RESULTS" ||
+      echo "warning: could not commit $RESULTS" >> "$LOG"
+  fi
+}
+
+run_all() {
+  echo "$(date -u +%FT%TZ) campaign start: $PLAN, $THREADS threads" >> "$LOG"
+  while read -r name case rest; do
+    is_done "$name" && continue
+    local sets=()
+    for kv in $rest; do sets+=(--set "$kv"); done
+    local h5="$CAMPAIGN_DIR/$name.h5" t0
+    t0=$(date +%s)
+    echo "$(date -u +%FT%TZ) $name: $case $rest" >> "$LOG"
+    # --resume continues from $h5.ckpt when a checkpoint exists; the case's own checkpoint interval applies,
+    # at least every 0.25 s of simulated time.
+    # Wall seconds summed over every start of this run (a resumed run's earlier starts included).
+    local wall_file="$CAMPAIGN_DIR/$name.wall_s"
+    if "$BUILD/dem-run" "$ROOT/$case" "${sets[@]}" --set output.checkpoint_interval_s=0.25 --threads "$THREADS" \
+         --resume --quiet --out "$h5" >> "$LOG" 2>&1; then
+      echo $(( $(date +%s) - t0 )) >> "$wall_file"
+      record "$name" "$case" "$rest" "$h5" "$(awk '{s += $1} END {print s}' "$wall_file")"
+      echo "$(date -u +%FT%TZ) $name: done" >> "$LOG"
+    else
+      rc=$?
+      echo $(( $(date +%s) - t0 )) >> "$wall_file"
+      echo "$(date -u +%FT%TZ) $name: dem-run exit $rc" >> "$LOG"
+      [ "$rc" = 5 ] && return 5  # interrupted (checkpoint written): leave the rest for the next start
+      [ -f "$h5" ] && record "$name" "$case" "$rest" "$h5" "$(awk '{s += $1} END {print s}' "$wall_file")"  # unstable
+    fi
+  done < <(plan_lines)
+  echo "$(date -u +%FT%TZ) campaign: nothing left to do" >> "$LOG"
+}
+
+case "$verb" in
+  start)
+    if running; then echo "campaign already running (pid $(cat "$PIDFILE")); log $LOG"; exit 0; fi
+    [ -x "$BUILD/dem-run" ] || { echo "build first: bash scripts/setup.sh" >&2; exit 2; }
+    setsid nohup bash "$0" run "$PLAN" > /dev/null 2>&1 &
+    echo $! > "$PIDFILE"
+    echo "campaign started (pid $!); log $LOG; bash $0 status"
+    ;;
+  run) run_all ;;
+  stop)
+    if running; then
+      # dem-run (the loop's child) writes a checkpoint on SIGTERM and exits 5; the loop logs it and stops.
+      pkill -TERM -P "$(cat "$PIDFILE")" -x dem-run || true
+      echo "stop requested"
+    else echo "not running"; fi
+    ;;
+  status)
+    running && echo "running (pid $(cat "$PIDFILE")), log $LOG" || echo "not running"
+    while read -r name case rest; do
+      if is_done "$name"; then
+        echo "done     $name  $(grep "^$name," "$RESULTS" | cut -d, -f7-13,17)"
+      elif [ -f "$CAMPAIGN_DIR/$name.h5.ckpt" ]; then
+        echo "started  $name  (checkpoint $(date -r "$CAMPAIGN_DIR/$name.h5.ckpt" -u +%FT%TZ))"
+      else
+        echo "to do    $name  $case $rest"
+      fi
+    done < <(plan_lines)
+    ;;
+  *) echo "usage: $0 start|status|stop|run [PLAN]" >&2; exit 2 ;;
+esac
