@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# What the machine itself takes from a second busy core (docs/liggghts.md, twelfth session): the speed case of
-# side_by_side.sh at 1 thread alone, then two independent 1-thread copies at once (nothing shared but the machine),
-# then at 2 threads, each round within seconds. The slower copy's time bounds what a lockstep 2-thread run can reach:
-# efficiency <= alone / slower copy. Prints each round and the medians.
+# What the machine itself takes from a second busy core (bench/results/liggghts-side-by-side-history.md, round of
+# 2026-12-14 09:40): the speed case of side_by_side.sh at 1 thread alone, then two independent 1-thread copies at
+# once (nothing shared but the machine), then at 2 threads, each round within seconds. The slower copy's time bounds
+# what a lockstep 2-thread run can reach: efficiency <= alone / slower copy. Prints each round and the medians.
 # Usage: bash bench/concurrent_runs.sh   (env: CASES, REPS, OUT, BUILD; OMP_WAIT_POLICY as for side_by_side.sh)
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)

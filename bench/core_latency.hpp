@@ -20,7 +20,8 @@ inline bool pin_to(int cpu) {
 
 /// `trips` round trips of one flag between a thread on CPU a (the caller) and one on CPU b; the one-way time, ns.
 /// On the development VM this tells where the host put the two vCPUs: about 50-105 ns at some times and 230-280 ns
-/// at others, and small.toml's 2-thread efficiency follows it (docs/liggghts.md, fifteenth session).
+/// at others, and small.toml's 2-thread efficiency follows it (bench/results/liggghts-side-by-side-history.md, round
+/// of 2026-12-14 16:30).
 inline double one_way_ns(int cpu_a, int cpu_b, long trips) {
   using Clock = std::chrono::steady_clock;
   alignas(128) static std::atomic<long> flag;

@@ -95,15 +95,17 @@ if [[ " $SECTIONS " == *" speed "* ]]; then
     # The thread counts take turns within each repetition, so that a repetition's 1- and 2-thread runs are seconds
     # apart and the 2-thread efficiency compares like with like on a machine whose speed drifts over minutes.
     # Threads bound one per core from core 0, as mpirun binds LIGGGHTS's ranks (to core for 2 ranks or fewer): the two
-    # vCPUs of the development VM differ in speed by up to 20 %, so an unbound 1-thread run compared itself with a
-    # LIGGGHTS rank on core 0 from either core (docs/liggghts.md, thirteenth session). BIND=0 leaves ours unbound.
+    # vCPUs of the development VM differ in speed by up to 20 %, so an unbound 1-thread run would compare itself with
+    # a LIGGGHTS rank on core 0 from either core (bench/results/liggghts-side-by-side-history.md, round of 2026-12-14
+    # 11:45). BIND=0 leaves ours unbound.
     BIND_ENV=(OMP_PLACES=cores OMP_PROC_BIND=close); [ "${BIND:-1}" = 0 ] && BIND_ENV=()
     # Each vCPU of the development VM switches between two speeds about 1.4x apart on the solver (bench_cpu_speed),
     # so each run is preceded and followed by a speed check of every CPU (0.1 s): the table then tells even
     # repetitions from those in which a core was slow.
     cpu_now() { "$BUILD/bench_cpu_speed" --once | tr ' ' ','; }
     # And the one-way latency of a cache line between the two vCPUs (50-105 or about 250 ns there, as the host
-    # places them; small's 2-thread efficiency follows it: docs/liggghts.md, fifteenth session).
+    # places them; small's 2-thread efficiency follows it: bench/results/liggghts-side-by-side-history.md, round of
+    # 2026-12-14 16:30).
     lat_now() { "$BUILD/bench_cpu_speed" --once-latency; }
     for r in $(seq "$REPS"); do
       for t in 1 2; do

@@ -1,6 +1,6 @@
 #pragma once
 /// Free-surface profiles of a draw-down test from particle positions (banding, peer practice of
-/// ../shared/physics.md "Angle measurement from particle positions").
+/// docs/physics.md "Angle measurement from particle positions").
 #include "postproc/drawdown/drawdown_profiles.hpp"
 #include "postproc/particles/particles.hpp"
 #include "solver/geometry/apparatus_geometry.hpp"

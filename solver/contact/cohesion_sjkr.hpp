@@ -22,7 +22,7 @@ inline double sjkr2_wall_area(double d, double r) { return sjkr2_pair_area(r - d
 /// Cohesive force magnitude, N (acts towards the partner).
 inline double sjkr_force(double ced_j_m3, double area_m2) { return ced_j_m3 * area_m2; }
 
-/// Equilibrium overlap ratio delta/R* of Hertz against SJKR for equal spheres (../shared/physics.md):
+/// Equilibrium overlap ratio delta/R* of Hertz against SJKR for equal spheres (docs/physics.md):
 /// 4/3 E* sqrt(R*) delta^1.5 = CED 2 pi R* delta  =>  delta/R* = (3 pi CED / (2 E*))^2 = 9 pi^2/4 (CED/E*)^2.
 /// SJKR2 doubles the area and so quadruples the ratio.
 inline double sjkr_equilibrium_overlap_ratio(double ced_j_m3, double e_star, bool sjkr2) {

@@ -1,5 +1,5 @@
 #pragma once
-/// Mixing rules of Hertz-Mindlin contacts as LIGGGHTS 3.8 defines them (../shared/physics.md).
+/// Mixing rules of Hertz-Mindlin contacts as LIGGGHTS 3.8 defines them (docs/physics.md).
 #include <cmath>
 
 namespace dd::contact {

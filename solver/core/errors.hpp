@@ -5,7 +5,7 @@
 
 namespace dd {
 
-/// Exit codes shared by every CLI of the toolkit (docs/cli.md).
+/// Exit codes of the solver's CLIs (docs/architecture.md "Exit codes", which says where the other tools differ).
 enum ExitCode : int {
   kExitOk = 0,
   kExitFailure = 1,        ///< unexpected internal error

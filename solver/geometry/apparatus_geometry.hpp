@@ -1,6 +1,6 @@
 #pragma once
 /// Dimensions of the draw-down apparatus (docs/coordinates-and-run-file.md), metres.
-/// Defaults are the paper's known values plus the documented assumptions of ../shared/physics.md.
+/// Defaults are the paper's known values plus the documented assumptions of docs/physics.md.
 
 namespace dd {
 

@@ -15,7 +15,7 @@ namespace dd::bed {
 struct BedSpec {
   int nx = 6, ny = 6;          ///< lattice columns
   std::int64_t count = 300;
-  double r_min = 0.0027, r_max = 0.0033;  ///< m (physics.md's LIGGGHTS observation)
+  double r_min = 0.0027, r_max = 0.0033;  ///< m (docs/physics.md's LIGGGHTS observation)
   double ced_j_m3 = 7e5;
   RollingModel rolling = RollingModel::kEpsd2;
   RollingHistory history = RollingHistory::kRotation;

@@ -295,7 +295,7 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
         // The row's touching entries (those with history) first, each group in cell order: the pair walk's
         // touch test then mostly takes the same way several entries in a row, and its branch is predicted better
         // than with the two kinds mixed (medium10k's speed case at 1 thread: faster in 13 of 13 interleaved runs,
-        // median loop 14.3 s against 16.0 s; docs/liggghts.md "Tenth session").
+        // median loop 14.3 s against 16.0 s; bench/results/liggghts-side-by-side-history.md, 2026-12-14 04:49).
         if (live > 0 && live < static_cast<std::int64_t>(nb.size() - first)) {
           std::size_t w = first;
           apart.clear();

@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <cstdlib>
 #include <filesystem>
 
 #include <opencv2/imgproc.hpp>
@@ -11,33 +12,54 @@
 using namespace dd::postproc;
 
 namespace {
-const std::string kExternal = std::string(DD_SOURCE_DIR) + "/../shared/data/external";
+// GranuDrum images (no ground-truth angle; tests/data/external/SOURCES.md). The ACCES series (GPL-3.0) is carried
+// in tests/data/external/. The CoExSiST JPEGs are not redistributed: they are read from $DD_EXTERNAL_DATA (default
+// ../shared/data/external beside the repository), and their checks are skipped with a warning when absent.
+const std::string kCarried = std::string(DD_SOURCE_DIR) + "/tests/data/external";
 
-std::vector<double> series(const std::string& sub, const std::vector<std::string>& files) {
-  if (!std::filesystem::is_directory(kExternal + "/" + sub))
-    FAIL("GranuDrum images missing: " << kExternal << "/" << sub << " (shared/ must sit beside the repository)");
+std::string outside_dir() {
+  const char* env = std::getenv("DD_EXTERNAL_DATA");
+  return env && *env ? std::string(env) : std::string(DD_SOURCE_DIR) + "/../shared/data/external";
+}
+
+std::vector<double> series(const std::string& dir, const std::vector<std::string>& files) {
   std::vector<double> out;
   for (const auto& f : files) {
-    const std::string p = kExternal + "/" + sub + "/" + f;
+    const std::string p = dir + "/" + f;
     out.push_back(measure_drum(load_image(p), SurfaceOptions{}, p).angle_deg);
   }
   return out;
 }
+
+/// The CoExSiST images' folder, or "" after a warning that says where to put them.
+std::string coexist_dir_or_warn() {
+  const std::string d = outside_dir() + "/granudrum_coexist";
+  if (std::filesystem::is_directory(d)) return d;
+  WARN("skipped: the CoExSiST GranuDrum JPEGs are not in the repository (tests/data/external/SOURCES.md); put "
+       "10rpm_avg.jpg, 30rpm_avg.jpg and 60rpm_avg.jpg in "
+       << d << " or set DD_EXTERNAL_DATA to the folder that holds granudrum_coexist/");
+  return "";
+}
 }  // namespace
 
 TEST_CASE("GranuDrum: dynamic angle rises with rotation speed in each series", "[postproc][drum]") {
-  const auto acces = series("granudrum_acces_calibration",
-                            {"gd_nature_10rpm_averaged.bmp", "gd_nature_15rpm_averaged.bmp",
-                             "gd_nature_30rpm_averaged.bmp", "gd_nature_45rpm_averaged.bmp"});
-  const auto coexist = series("granudrum_coexist", {"10rpm_avg.jpg", "30rpm_avg.jpg", "60rpm_avg.jpg"});
+  const std::string acces_dir = kCarried + "/granudrum_acces_calibration";
+  if (!std::filesystem::is_directory(acces_dir)) FAIL("GranuDrum images missing from the repository: " << acces_dir);
+  const auto acces = series(acces_dir, {"gd_nature_10rpm_averaged.bmp", "gd_nature_15rpm_averaged.bmp",
+                                        "gd_nature_30rpm_averaged.bmp", "gd_nature_45rpm_averaged.bmp"});
   for (std::size_t i = 1; i < acces.size(); ++i) CHECK(acces[i] > acces[i - 1] + 1.0);
-  for (std::size_t i = 1; i < coexist.size(); ++i) CHECK(coexist[i] > coexist[i - 1] + 1.0);
   for (double a : acces) CHECK((a > 10.0 && a < 70.0));
+  const std::string coexist_dir = coexist_dir_or_warn();
+  if (coexist_dir.empty()) return;
+  const auto coexist = series(coexist_dir, {"10rpm_avg.jpg", "30rpm_avg.jpg", "60rpm_avg.jpg"});
+  for (std::size_t i = 1; i < coexist.size(); ++i) CHECK(coexist[i] > coexist[i - 1] + 1.0);
   for (double a : coexist) CHECK((a > 10.0 && a < 70.0));
 }
 
 TEST_CASE("GranuDrum: drum found wherever it is, drawn annotations do not disturb the fit", "[postproc][drum]") {
-  const std::string p = kExternal + "/granudrum_coexist/30rpm_avg.jpg";
+  const std::string coexist_dir = coexist_dir_or_warn();
+  if (coexist_dir.empty()) return;
+  const std::string p = coexist_dir + "/30rpm_avg.jpg";
   if (!std::filesystem::exists(p)) FAIL("GranuDrum image missing: " << p);
   const cv::Mat img = load_image(p);
   const SurfaceAngle base = measure_drum(img, SurfaceOptions{}, p);

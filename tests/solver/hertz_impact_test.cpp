@@ -1,5 +1,5 @@
 // Normal elastic impacts against Hertz theory: the Chung & Ooi (2011) benchmark tests 1-3
-// (values in ../shared/physics.md). Tolerance 1 %: the time step is t_c/4000, so step discretisation
+// (values in docs/physics.md). Tolerance 1 %: the time step is t_c/4000, so step discretisation
 // contributes well under 0.1 %.
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -67,7 +67,7 @@ TEST_CASE("Hertz sphere-sphere impact, Chung & Ooi test 1", "[hertz]") {
       const double m = row.rho * 4.0 / 3.0 * M_PI * r * r * r;
       const auto pc = test::constants(mat, mat);
       const auto th = hertz_theory(m / 2, r / 2, pc.e_star, 2 * v);
-      // The table in physics.md was derived from the same formulas: check we read it right.
+      // The table in docs/physics.md was derived from the same formulas: check we read it right.
       check_within(th.delta_max, row.d_table, 0.01, "theory vs table delta_max");
       check_within(th.force_max, row.f_table, 0.01, "theory vs table F_max");
       check_within(th.contact_time, row.t_table, 0.01, "theory vs table t_c");
