@@ -22,9 +22,10 @@ done
 [ -n "$LIGGGHTS" ] || { echo "LIGGGHTS not found: apt-get install -y liggghts"; exit 2; }
 echo "# side_by_side: $(date -u +%FT%TZ) on $(nproc) cores; timings are noisy on a shared machine (medians)"
 
-# Fixed opening time in both solvers: no KE criterion in a LIGGGHTS deck, so ours opens at settle_max too (a
-# threshold of 0 never holds; any positive one holds at once for a saved packing, which starts at rest).
-FIXED=(--set fill.settle_ke_per_mass_j_kg=0)
+# Fixed opening time and fixed flow time in both solvers: a LIGGGHTS deck has neither a KE criterion for the
+# opening (a threshold of 0 never holds, so ours opens at settle_max too; any positive one holds at once for a
+# saved packing, which starts at rest) nor an end-of-discharge stop.
+FIXED=(--set fill.settle_ke_per_mass_j_kg=0 --set stop.when_discharged=false)
 
 # On a shared machine busy-waiting threads/ranks lose their time slices: both solvers yield when idle
 # (OMP_WAIT_POLICY=ACTIVE and YIELD=0 restore the defaults for a quiet machine).

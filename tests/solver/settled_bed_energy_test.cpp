@@ -77,3 +77,10 @@ TEST_CASE("rotation history: plastic cap and tangent-plane projection", "[rollin
   const Vec3 ml = dd::contact::rolling_spring_torque(t, Vec3::UnitZ(), Vec3::Zero(), 1e-3, 10.0, 1.0, 0.0, false);
   CHECK(ml.z() == Approx(0.5));  // LIGGGHTS keeps the torsion part
 }
+
+TEST_CASE("the projected torque history keeps a settled bed's rotational energy bounded too", "[energy][slow]") {
+  const EnergyEnd e = spin_after_settling(dd::RollingHistory::kTorqueProjected);
+  INFO("rotational KE " << e.rot_ke_j << " J, max |omega| " << e.max_omega << " rad/s");
+  CHECK(e.rot_ke_j < kMaxRotKeJ);
+  CHECK(e.max_omega < kMaxOmega);
+}
