@@ -8,9 +8,10 @@
 namespace dd::contact {
 namespace {
 
-/// One lane loop; `Rolling`: EPSD2 with the rotation memory (else none). The comments name the scalar code
-/// (contact_law.hpp and the headers it includes) that each group of lines reproduces operation by operation.
-template <bool Rolling, CohesionModel Cohesion, bool reduce, bool Wall>
+/// One lane loop; `Rolling`: EPSD2 (else none), its spring storing the rotation or, with `TorqueMemory`, the
+/// projected torque (contact.rolling_history). The comments name the scalar code (contact_law.hpp and the headers
+/// it includes) that each group of lines reproduces operation by operation.
+template <bool Rolling, CohesionModel Cohesion, bool reduce, bool Wall, bool TorqueMemory>
 __attribute__((always_inline)) inline void batch_body(const PairConstants& pc, ContactBatch& b, std::size_t count,
                                                       double dt) {
   const double c_damp = -2.0 * std::sqrt(5.0 / 6.0);
@@ -120,6 +121,7 @@ __attribute__((always_inline)) inline void batch_body(const PairConstants& pc, C
     double tjx = mlj * qx, tjy = mlj * qy, tjz = mlj * qz;
     if constexpr (Rolling) {
       // EPSD2: limit mu_r R* (f_limit + w f_coh), k_r = k_t R*^2, no damping; rolling_spring_torque_from_rotation
+      // or rolling_spring_torque
       double f_roll = f_limit;
       if constexpr (Cohesion != CohesionModel::kNone) f_roll += w_coh * f_coh;
       double wrx = wix - wjx, wry = wiy - wjy, wrz = wiz - wjz;
@@ -135,24 +137,45 @@ __attribute__((always_inline)) inline void batch_body(const PairConstants& pc, C
       rx = rx - rn * nx;
       ry = ry - rn * ny;
       rz = rz - rn * nz;
-      rx = rx + dt * wrx;
-      ry = ry + dt * wry;
-      rz = rz + dt * wrz;
-      const double mk_r = -k_r;
-      const double mx = mk_r * rx, my = mk_r * ry, mz = mk_r * rz;
-      const double m_abs = std::sqrt((mx * mx + my * my) + mz * mz);
-      const bool roll_slide = m_abs > r_limit;
-      const double rscale = r_limit / m_abs;
-      const double cmx = mx * rscale, cmy = my * rscale, cmz = mz * rscale;
-      // -cm/k_r with m = -k_r r, as above
-      const double crx = rx * rscale, cry = ry * rscale, crz = rz * rscale;
-      b.rx[l] = roll_slide ? crx : rx;
-      b.ry[l] = roll_slide ? cry : ry;
-      b.rz[l] = roll_slide ? crz : rz;
-      const double dmx = mx - c_r * wrx, dmy = my - c_r * wry, dmz = mz - c_r * wrz;
-      const double mrx = roll_slide ? cmx : dmx;
-      const double mry = roll_slide ? cmy : dmy;
-      const double mrz = roll_slide ? cmz : dmz;
+      double mrx, mry, mrz;
+      if constexpr (TorqueMemory) {
+        // rolling_spring_torque with project: the projected torque incremented by -k_r dt w_r, capped (and
+        // stored capped) at the limit; the damping term with c_r = 0 as the scalar law forms it.
+        const double kdt = k_r * dt;
+        rx = rx - kdt * wrx;
+        ry = ry - kdt * wry;
+        rz = rz - kdt * wrz;
+        const double m_abs = std::sqrt((rx * rx + ry * ry) + rz * rz);
+        const bool roll_slide = m_abs > r_limit;
+        const double rscale = r_limit / m_abs;
+        const double crx = rx * rscale, cry = ry * rscale, crz = rz * rscale;
+        b.rx[l] = roll_slide ? crx : rx;
+        b.ry[l] = roll_slide ? cry : ry;
+        b.rz[l] = roll_slide ? crz : rz;
+        const double dmx = rx - c_r * wrx, dmy = ry - c_r * wry, dmz = rz - c_r * wrz;
+        mrx = roll_slide ? crx : dmx;
+        mry = roll_slide ? cry : dmy;
+        mrz = roll_slide ? crz : dmz;
+      } else {
+        rx = rx + dt * wrx;
+        ry = ry + dt * wry;
+        rz = rz + dt * wrz;
+        const double mk_r = -k_r;
+        const double mx = mk_r * rx, my = mk_r * ry, mz = mk_r * rz;
+        const double m_abs = std::sqrt((mx * mx + my * my) + mz * mz);
+        const bool roll_slide = m_abs > r_limit;
+        const double rscale = r_limit / m_abs;
+        const double cmx = mx * rscale, cmy = my * rscale, cmz = mz * rscale;
+        // -cm/k_r with m = -k_r r, as above
+        const double crx = rx * rscale, cry = ry * rscale, crz = rz * rscale;
+        b.rx[l] = roll_slide ? crx : rx;
+        b.ry[l] = roll_slide ? cry : ry;
+        b.rz[l] = roll_slide ? crz : rz;
+        const double dmx = mx - c_r * wrx, dmy = my - c_r * wry, dmz = mz - c_r * wrz;
+        mrx = roll_slide ? cmx : dmx;
+        mry = roll_slide ? cmy : dmy;
+        mrz = roll_slide ? cmz : dmz;
+      }
       tix = tix + mrx;
       tiy = tiy + mry;
       tiz = tiz + mrz;
@@ -174,44 +197,49 @@ __attribute__((always_inline)) inline void batch_body(const PairConstants& pc, C
 // and an add (-ffp-contract=off for this file; AVX2 is compiled without FMA anyway), so all round alike. AVX-512
 // (8 lanes) took 6-15 % less time per step than AVX2 on settled 3k and 10k beds, 1 thread (bench/bench_isa.cpp).
 using BatchFn = void (*)(const PairConstants&, ContactBatch&, std::size_t, double, bool);
-template <bool Roll, CohesionModel Coh, bool Wall>
+template <bool Roll, CohesionModel Coh, bool Wall, bool Torque>
 void batch_sse2(const PairConstants& pc, ContactBatch& b, std::size_t count, double dt, bool reduce) {
-  if (reduce) batch_body<Roll, Coh, true, Wall>(pc, b, count, dt);
-  else batch_body<Roll, Coh, false, Wall>(pc, b, count, dt);
+  if (reduce) batch_body<Roll, Coh, true, Wall, Torque>(pc, b, count, dt);
+  else batch_body<Roll, Coh, false, Wall, Torque>(pc, b, count, dt);
 }
-template <bool Roll, CohesionModel Coh, bool Wall>
+template <bool Roll, CohesionModel Coh, bool Wall, bool Torque>
 __attribute__((target("avx2"))) void batch_avx2(const PairConstants& pc, ContactBatch& b, std::size_t count, double dt,
                                                 bool reduce) {
-  if (reduce) batch_body<Roll, Coh, true, Wall>(pc, b, count, dt);
-  else batch_body<Roll, Coh, false, Wall>(pc, b, count, dt);
+  if (reduce) batch_body<Roll, Coh, true, Wall, Torque>(pc, b, count, dt);
+  else batch_body<Roll, Coh, false, Wall, Torque>(pc, b, count, dt);
 }
-template <bool Roll, CohesionModel Coh, bool Wall>
+template <bool Roll, CohesionModel Coh, bool Wall, bool Torque>
 __attribute__((target("avx512f"))) void batch_avx512(const PairConstants& pc, ContactBatch& b, std::size_t count,
                                                      double dt, bool reduce) {
-  if (reduce) batch_body<Roll, Coh, true, Wall>(pc, b, count, dt);
-  else batch_body<Roll, Coh, false, Wall>(pc, b, count, dt);
+  if (reduce) batch_body<Roll, Coh, true, Wall, Torque>(pc, b, count, dt);
+  else batch_body<Roll, Coh, false, Wall, Torque>(pc, b, count, dt);
 }
-template <bool Roll, CohesionModel Coh, bool Wall>
+template <bool Roll, CohesionModel Coh, bool Wall, bool Torque = false>
 BatchFn pick(BatchIsa isa) {
   switch (isa) {
-    case BatchIsa::kAvx512: return &batch_avx512<Roll, Coh, Wall>;
-    case BatchIsa::kAvx2: return &batch_avx2<Roll, Coh, Wall>;
-    default: return &batch_sse2<Roll, Coh, Wall>;
+    case BatchIsa::kAvx512: return &batch_avx512<Roll, Coh, Wall, Torque>;
+    case BatchIsa::kAvx2: return &batch_avx2<Roll, Coh, Wall, Torque>;
+    default: return &batch_sse2<Roll, Coh, Wall, Torque>;
   }
 }
 
-/// [wall][EPSD2][cohesion none, SJKR, SJKR2] for one instruction set.
+/// [wall][rolling none, EPSD2 rotation memory, EPSD2 torque memory][cohesion none, SJKR, SJKR2] for one
+/// instruction set.
 struct KernelTable {
-  BatchFn fn[2][2][3];
+  BatchFn fn[2][3][3];
   explicit KernelTable(BatchIsa isa)
       : fn{{{pick<false, CohesionModel::kNone, false>(isa), pick<false, CohesionModel::kSjkr, false>(isa),
              pick<false, CohesionModel::kSjkr2, false>(isa)},
             {pick<true, CohesionModel::kNone, false>(isa), pick<true, CohesionModel::kSjkr, false>(isa),
-             pick<true, CohesionModel::kSjkr2, false>(isa)}},
+             pick<true, CohesionModel::kSjkr2, false>(isa)},
+            {pick<true, CohesionModel::kNone, false, true>(isa), pick<true, CohesionModel::kSjkr, false, true>(isa),
+             pick<true, CohesionModel::kSjkr2, false, true>(isa)}},
            {{pick<false, CohesionModel::kNone, true>(isa), pick<false, CohesionModel::kSjkr, true>(isa),
              pick<false, CohesionModel::kSjkr2, true>(isa)},
             {pick<true, CohesionModel::kNone, true>(isa), pick<true, CohesionModel::kSjkr, true>(isa),
-             pick<true, CohesionModel::kSjkr2, true>(isa)}}} {}
+             pick<true, CohesionModel::kSjkr2, true>(isa)},
+            {pick<true, CohesionModel::kNone, true, true>(isa), pick<true, CohesionModel::kSjkr, true, true>(isa),
+             pick<true, CohesionModel::kSjkr2, true, true>(isa)}}} {}
 };
 
 BatchIsa widest_supported() {
@@ -257,7 +285,8 @@ void evaluate_contact_batch(RollingModel r, CohesionModel c, const PairConstants
   static const KernelTable tables[3] = {KernelTable(BatchIsa::kSse2), KernelTable(BatchIsa::kAvx2),
                                         KernelTable(BatchIsa::kAvx512)};
   const int ci = c == CohesionModel::kSjkr ? 1 : c == CohesionModel::kSjkr2 ? 2 : 0;
-  tables[static_cast<int>(batch_isa())].fn[wall ? 1 : 0][r == RollingModel::kEpsd2 ? 1 : 0][ci](pc, b, count, dt, reduce);
+  const int ri = r != RollingModel::kEpsd2 ? 0 : (pc.rolling_history_mode == 1 ? 2 : 1);
+  tables[static_cast<int>(batch_isa())].fn[wall ? 1 : 0][ri][ci](pc, b, count, dt, reduce);
 }
 
 }  // namespace dd::contact

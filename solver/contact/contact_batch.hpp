@@ -36,7 +36,9 @@ struct alignas(64) ContactBatch {
 
 /// Whether the batch kernel covers this model combination (else the scalar law is used).
 inline bool batch_supported(RollingModel r, const PairConstants& pc, bool capillary) {
-  return !capillary && (r == RollingModel::kNone || (r == RollingModel::kEpsd2 && pc.rolling_history_mode == 0));
+  return !capillary &&
+         (r == RollingModel::kNone || (r == RollingModel::kEpsd2 && (pc.rolling_history_mode == 0 ||
+                                                                      pc.rolling_history_mode == 1)));
 }
 
 /// The instruction sets the batch kernel is compiled for. Every one gives bit-identical results: the kernel's file

@@ -85,13 +85,14 @@ Expected scalar(const contact::PairConstants& pc, const Lane& l, bool wall, doub
 }
 
 template <RollingModel R, CohesionModel C>
-void check_family(BatchIsa isa, bool wall, bool reduce) {
+void check_family(BatchIsa isa, bool wall, bool reduce, int history_mode) {
   test::Material m;
   m.friction = 0.5;
   m.rolling_friction = 0.3;
   m.restitution = 0.2;
   m.ced = 7e5;
-  const contact::PairConstants pc = test::constants(m, m);
+  contact::PairConstants pc = test::constants(m, m);
+  pc.rolling_history_mode = history_mode;  // 0: rotation memory, 1: projected torque (contact.rolling_history)
   const double dt = 1.35e-5;
   std::mt19937_64 rng(20261213 + static_cast<int>(R) * 7 + static_cast<int>(C) * 3 + (wall ? 1 : 0));
   // A full batch and a partial one: the vector loop's remainder lanes must agree too.
@@ -116,8 +117,8 @@ void check_family(BatchIsa isa, bool wall, bool reduce) {
     int slid = 0;
     for (std::size_t c = 0; c < count; ++c) {
       const Expected e = scalar<R, C>(pc, lanes[c], wall, dt, reduce);
-      INFO("isa " << contact::to_string(isa) << ", wall " << wall << ", reduce " << reduce << ", lane " << c << " of "
-                  << count);
+      INFO("isa " << contact::to_string(isa) << ", wall " << wall << ", reduce " << reduce << ", history "
+                  << history_mode << ", lane " << c << " of " << count);
       const double got[] = {b.fx[c],  b.fy[c],  b.fz[c], b.tix[c], b.tiy[c],
                             b.tiz[c], b.sx[c], b.sy[c], b.sz[c],  b.ov[c]};
       const double want[] = {e.res.force_i.x(), e.res.force_i.y(), e.res.force_i.z(), e.res.torque_i.x(),
@@ -143,12 +144,12 @@ void check_family(BatchIsa isa, bool wall, bool reduce) {
 }
 
 template <RollingModel R>
-void check_rolling(BatchIsa isa) {
+void check_rolling(BatchIsa isa, int history_mode = 0) {
   for (bool wall : {false, true})
     for (bool reduce : {false, true}) {
-      check_family<R, CohesionModel::kNone>(isa, wall, reduce);
-      check_family<R, CohesionModel::kSjkr>(isa, wall, reduce);
-      check_family<R, CohesionModel::kSjkr2>(isa, wall, reduce);
+      check_family<R, CohesionModel::kNone>(isa, wall, reduce, history_mode);
+      check_family<R, CohesionModel::kSjkr>(isa, wall, reduce, history_mode);
+      check_family<R, CohesionModel::kSjkr2>(isa, wall, reduce, history_mode);
     }
 }
 
@@ -162,7 +163,8 @@ TEST_CASE("batch kernel equals the scalar contact law bit for bit under every in
       continue;
     }
     check_rolling<RollingModel::kNone>(isa);
-    check_rolling<RollingModel::kEpsd2>(isa);
+    check_rolling<RollingModel::kEpsd2>(isa, 0);
+    check_rolling<RollingModel::kEpsd2>(isa, 1);
     ++tested;
   }
   CHECK(tested >= 1);
