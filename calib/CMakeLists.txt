@@ -25,3 +25,5 @@ target_link_libraries(dem-sweep PRIVATE dd_calib CLI11::CLI11)
 add_executable(dem-diagnose apps/dem_diagnose.cpp)
 target_link_libraries(dem-diagnose PRIVATE dd_calib CLI11::CLI11)
 set_target_properties(dem-iso dem-sweep dem-diagnose PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+# dem-calibrate and its library dd_calibrate (emulators, history matching): calib/calibrate/.
+add_subdirectory(calibrate)

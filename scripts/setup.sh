@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 
 packages=(
   build-essential cmake pkg-config
-  libeigen3-dev libhdf5-dev libcli11-dev catch2 libtomlplusplus-dev
+  libeigen3-dev libhdf5-dev libcli11-dev catch2 libtomlplusplus-dev libnlopt-cxx-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-calib3d-dev
   libcairo2-dev fonts-dejavu-core
   python3-h5py python3-numpy

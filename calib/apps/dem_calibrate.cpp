@@ -1,0 +1,76 @@
+// dem-calibrate: calibration in waves of emulators and history matching over dem-sweep folders
+// (docs/calibrate.md). A thin CLI: options into a CalibrateRequest, one library call, exceptions to exit codes
+// (2 bad input, 1 a failed run or I/O).
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <iostream>
+
+#include "calibration.hpp"
+#include "errors.hpp"
+
+namespace {
+
+std::string beside_self(const std::string& name) {
+  std::error_code ec;
+  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? name : (p.parent_path() / name).string();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace dd::calib;
+  CLI::App app{"dem-calibrate: emulators, history matching in waves and a credible region"};
+  app.require_subcommand(1);
+  CalibrateRequest r;
+  std::string solver;
+  int threads = 1;
+  bool quiet = false, no_plots = false;
+  auto* plan = app.add_subcommand("plan", "validate a calibration file and plan wave 1 into DIR");
+  plan->add_option("config", r.config, "calibration file (TOML)")->required();
+  plan->add_option("--out", r.dir, "calibration folder")->required();
+  plan->add_option("--measurements", r.measurements, "measurement file instead of the file's `measurements`");
+  auto* run = app.add_subcommand("run", "run the waves until a stop rule, then the confirmation runs (resumable)");
+  run->add_option("dir", r.dir, "calibration folder")->required();
+  run->add_option("-P,--procs", r.run.procs, "concurrent runs (local pool)")->check(CLI::PositiveNumber);
+  run->add_option("-T,--threads", threads, "threads per run")->check(CLI::PositiveNumber);
+  run->add_option("--max-runs", r.run.max_runs, "start at most N runs in this call, then stop");
+  run->add_option("--solver", solver, "dem-run executable (default: next to dem-calibrate)");
+  run->add_flag("--quiet", quiet, "no progress lines");
+  run->add_flag("--slurm", r.slurm, "each wave as a SLURM array (DIR/wave<k>/sweep.sbatch) instead of the local pool");
+  run->add_flag("--submit", r.submit, "with --slurm: submit with `sbatch --wait` and go on when the array is done");
+  run->add_option("--max-parallel", r.slurm_options.max_parallel, "SLURM array throttle (%N)");
+  run->add_option("--partition", r.slurm_options.partition, "SLURM partition");
+  run->add_option("--time", r.slurm_options.time_limit, "SLURM time limit per task");
+  auto* status = app.add_subcommand("status", "what has run, each wave's NROY volume, what comes next");
+  status->add_option("dir", r.dir, "calibration folder")->required();
+  auto* report = app.add_subcommand("report", "report.md, report.json and figures of the waves analysed so far");
+  report->add_option("dir", r.dir, "calibration folder")->required();
+  report->add_option("--out", r.report_dir, "output folder (default DIR/report)");
+  report->add_flag("--no-plots", no_plots, "report only");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  r.verb = *plan ? "plan" : *run ? "run" : *status ? "status" : "report";
+  r.run.solver = solver.empty() ? default_solver_path() : solver;
+  r.run.threads = threads;
+  r.run.progress = !quiet;
+  r.plots = !no_plots;
+  r.slurm_options.threads = threads;
+  r.slurm_options.sweep_exe = beside_self("dem-sweep");
+  r.slurm_options.solver = std::filesystem::absolute(r.run.solver).string();
+  try {
+    if (r.verb == "run" && !std::filesystem::exists(r.run.solver))
+      throw InputError(r.run.solver, "solver not found (use --solver)");
+    calibrate_main(r, std::cout);
+    return 0;
+  } catch (const InputError& e) {
+    std::cerr << "dem-calibrate: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "dem-calibrate: " << e.what() << "\n";
+    return 1;
+  }
+}

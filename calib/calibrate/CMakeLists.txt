@@ -1,0 +1,14 @@
+# dd_calibrate: emulators, history matching and the dem-calibrate loop over dem-sweep folders (docs/calibrate.md).
+# NLopt (libnlopt-cxx-dev) maximises the GP marginal likelihood and refines the best point.
+pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
+
+add_library(dd_calibrate STATIC
+  gp.cpp config.cpp history.cpp posterior.cpp calibration.cpp calib_report.cpp calib_plots.cpp)
+target_include_directories(dd_calibrate PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(dd_calibrate
+  PUBLIC dd_calib
+  PRIVATE PkgConfig::NLOPT tomlplusplus::tomlplusplus dd_solver)  # dd_solver: headers that calib's writers include
+
+add_executable(dem-calibrate ../apps/dem_calibrate.cpp)
+target_link_libraries(dem-calibrate PRIVATE dd_calibrate CLI11::CLI11)
+set_target_properties(dem-calibrate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
