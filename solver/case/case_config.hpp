@@ -14,8 +14,10 @@ enum class CohesionModel { kNone, kSjkr, kSjkr2 };
 enum class CapillaryModel { kNone, kWillett };
 /// What the EPSD/EPSD2 rolling spring stores between steps (docs/liggghts.md, "Energy").
 enum class RollingHistory {
-  kRotation = 0,         ///< the accumulated relative rotation; torque = current k_r x rotation (default)
-  kTorqueProjected = 1,  ///< the torque, projected onto the tangent plane each step (our solver before the fix)
+  kRotation = 0,         ///< the accumulated relative rotation; torque = current k_r x rotation
+  /// The torque, incremented by -k_r dt w_r and projected onto the tangent plane each step: LIGGGHTS 3.8's
+  /// incremental EPSD2 spring without its missing projection (default; docs/liggghts.md).
+  kTorqueProjected = 1,
   kTorqueLiggghts = 2,   ///< the torque, never projected (LIGGGHTS 3.8; injects energy; compatibility only)
 };
 
@@ -45,7 +47,7 @@ struct ContactSpec {
   CohesionModel cohesion_model = CohesionModel::kSjkr;
   double ced_j_m3 = 0.0;                ///< cohesion energy density, particle-particle
   bool cohesion_reduces_limits = false; ///< LIGGGHTS tangential_reduce: limits use (Hertz+damping - cohesion)
-  RollingHistory rolling_history = RollingHistory::kRotation;  ///< EPSD/EPSD2 spring memory
+  RollingHistory rolling_history = RollingHistory::kTorqueProjected;  ///< EPSD/EPSD2 spring memory
   PairMemoryClearing pair_memory_clearing = PairMemoryClearing::kAtSeparation;
   bool wall_memory_reset_at_opening = false;  ///< wall springs forgotten when the flaps open (the LIGGGHTS deck's)
   /// Candidate extensions (docs/solver.md "Candidate extensions"); the defaults are the base model.

@@ -7,6 +7,7 @@
 
 #include "case/case_schema.hpp"
 #include "core/errors.hpp"
+#include "io/safe_file.hpp"
 
 namespace dd {
 namespace {
@@ -223,9 +224,9 @@ CaseConfig build_config(toml::table& t) {
   k.rolling_friction = num(t, "contact.rolling_friction");
   k.rolling_viscous_damping = num(t, "contact.rolling_viscous_damping");
   const std::string rh = str(t, "contact.rolling_history");
-  k.rolling_history = rh == "torque_liggghts"    ? RollingHistory::kTorqueLiggghts
-                      : rh == "torque_projected" ? RollingHistory::kTorqueProjected
-                                                 : RollingHistory::kRotation;
+  k.rolling_history = rh == "torque_liggghts" ? RollingHistory::kTorqueLiggghts
+                      : rh == "rotation"      ? RollingHistory::kRotation
+                                              : RollingHistory::kTorqueProjected;
   k.cohesion_model = parse_cohesion(str(t, "contact.cohesion_model"));
   k.ced_j_m3 = num(t, "contact.ced_j_m3");
   k.cohesion_reduces_limits = flag(t, "contact.cohesion_reduces_limits");
@@ -348,11 +349,8 @@ CaseConfig load_case_text(const std::string& text, const std::string& file, cons
 }
 
 CaseConfig load_case(const std::string& path, const std::vector<std::string>& overrides) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path + ": cannot open case file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return load_case_text(ss.str(), path, overrides);
+  // A regular file of at most 16 MiB: /dev/zero or a FIFO as the case is a clear error, not a read for ever.
+  return load_case_text(io::read_input_file(path, std::uint64_t{1} << 24, "case file"), path, overrides);
 }
 
 ApparatusGeometry load_apparatus_geometry(const std::string& case_path) { return load_case(case_path).apparatus; }

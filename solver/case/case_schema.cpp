@@ -60,10 +60,12 @@ std::vector<KeySpec> build() {
       choice("contact.rolling_model", true, "", {"none", "cdt", "epsd", "epsd2"},
              "rolling resistance (LIGGGHTS rolling_friction cdt/epsd/epsd2)"),
       req("contact.rolling_friction", KeyKind::kDouble, 0, 10, "rolling friction coefficient mu_r"),
-      choice("contact.rolling_history", false, "\"rotation\"", {"rotation", "torque_projected", "torque_liggghts"},
-             "EPSD/EPSD2 spring memory: accumulated rotation (torque from the current stiffness), the torque "
-             "projected onto the tangent plane, or the torque unprojected as LIGGGHTS 3.8 stores it "
-             "(compatibility only: pumps energy into settled cohesive beds; docs/liggghts.md)"),
+      choice("contact.rolling_history", false, "\"torque_projected\"",
+             {"torque_projected", "rotation", "torque_liggghts"},
+             "EPSD/EPSD2 spring memory: the incremental torque projected onto the tangent plane (LIGGGHTS 3.8's "
+             "spring with the projection it lacks), the accumulated rotation (torque from the current stiffness), "
+             "or the torque unprojected as LIGGGHTS 3.8 stores it (compatibility only: pumps energy into settled "
+             "cohesive beds; docs/liggghts.md)"),
       opt("contact.rolling_viscous_damping", KeyKind::kDouble, "0.3", 0, 1, "EPSD viscous damping ratio eta_r"),
       choice("contact.cohesion_model", true, "", {"none", "sjkr", "sjkr2"},
              "cohesion (LIGGGHTS cohesion sjkr/sjkr2)"),

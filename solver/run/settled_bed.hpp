@@ -18,7 +18,7 @@ struct BedSpec {
   double r_min = 0.0027, r_max = 0.0033;  ///< m (docs/physics.md's LIGGGHTS observation)
   double ced_j_m3 = 7e5;
   RollingModel rolling = RollingModel::kEpsd2;
-  RollingHistory history = RollingHistory::kRotation;
+  RollingHistory history = RollingHistory::kTorqueProjected;  ///< the solver's default
   double dt_s = 1e-5;
   int threads = 1;
   std::uint64_t seed = 7;

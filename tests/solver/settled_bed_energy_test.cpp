@@ -1,5 +1,6 @@
 /// A settled cohesive bed must not gain rotational energy (docs/liggghts.md, "Energy"): LIGGGHTS 3.8's EPSD2
-/// keeps the rolling spring torque unprojected and spins such a bed up; our default stores the rotation.
+/// keeps the rolling spring torque unprojected and spins such a bed up; our default projects it, and the
+/// alternative memory of the rotation is bounded too.
 #include <catch2/catch.hpp>
 #include <cmath>
 
@@ -26,15 +27,15 @@ EnergyEnd spin_after_settling(dd::RollingHistory history) {
   return e;
 }
 
-// Bounds: the bed weighs ~0.7 N and rests 30 mm deep; with the rotation history the residual spin (free
-// torsion of a few caged particles, which no model here resists) stays near 4e-7 J and 10-20 rad/s. The
-// LIGGGHTS-compatible history reaches ~1e-5 J and > 100 rad/s by then, and grows linearly in omega.
+// Bounds: the bed weighs ~0.7 N and rests 30 mm deep; with the projected torque or the rotation history the
+// residual spin (free torsion of a few caged particles, which no model here resists) stays at 4e-7 to 7e-7 J and
+// 10-23 rad/s. The LIGGGHTS-compatible history reaches ~1e-5 J and > 100 rad/s by then, and grows linearly in omega.
 constexpr double kMaxRotKeJ = 2e-6;
 constexpr double kMaxOmega = 50.0;  // rad/s
 
 }  // namespace
 
-TEST_CASE("settled cohesive EPSD2 bed keeps its rotational energy bounded", "[energy][slow]") {
+TEST_CASE("settled cohesive EPSD2 bed keeps its rotational energy bounded with the rotation memory", "[energy][slow]") {
   const EnergyEnd e = spin_after_settling(dd::RollingHistory::kRotation);
   INFO("rotational KE " << e.rot_ke_j << " J, max |omega| " << e.max_omega << " rad/s");
   CHECK(e.rot_ke_j < kMaxRotKeJ);
@@ -78,7 +79,8 @@ TEST_CASE("rotation history: plastic cap and tangent-plane projection", "[rollin
   CHECK(ml.z() == Approx(0.5));  // LIGGGHTS keeps the torsion part
 }
 
-TEST_CASE("the projected torque history keeps a settled bed's rotational energy bounded too", "[energy][slow]") {
+TEST_CASE("settled cohesive EPSD2 bed keeps its rotational energy bounded with the default projected torque",
+          "[energy][slow]") {
   const EnergyEnd e = spin_after_settling(dd::RollingHistory::kTorqueProjected);
   INFO("rotational KE " << e.rot_ke_j << " J, max |omega| " << e.max_omega << " rad/s");
   CHECK(e.rot_ke_j < kMaxRotKeJ);
