@@ -28,16 +28,17 @@ PY=/usr/bin/python3
 # The commit the binaries in BUILD were built from (recorded in every row).
 COMMIT=${COMMIT:-$(git -C "$ROOT" rev-parse --short HEAD)}
 
-# Our variants: one modelling difference each (docs/liggghts.md, "What cannot be identical").
+# Our variants: the three rolling memories, and one further modelling difference each on top of the default
+# (torque_projected) memory (docs/liggghts.md, "What cannot be identical").
 variant_sets() {
   case "$1" in
     rotation) echo "--set contact.rolling_history=rotation" ;;
     torque_projected) echo "--set contact.rolling_history=torque_projected" ;;
     torque_liggghts) echo "--set contact.rolling_history=torque_liggghts" ;;
-    reduce) echo "--set contact.rolling_history=rotation --set contact.cohesion_reduces_limits=true" ;;
-    rebuild) echo "--set contact.rolling_history=rotation --set contact.pair_memory_clearing=rebuild" ;;
-    wallreset) echo "--set contact.rolling_history=rotation --set contact.wall_memory_reset_at_opening=true" ;;
-    liggghts_memory) echo "--set contact.rolling_history=rotation --set contact.pair_memory_clearing=rebuild" \
+    reduce) echo "--set contact.rolling_history=torque_projected --set contact.cohesion_reduces_limits=true" ;;
+    rebuild) echo "--set contact.rolling_history=torque_projected --set contact.pair_memory_clearing=rebuild" ;;
+    wallreset) echo "--set contact.rolling_history=torque_projected --set contact.wall_memory_reset_at_opening=true" ;;
+    liggghts_memory) echo "--set contact.rolling_history=torque_projected --set contact.pair_memory_clearing=rebuild" \
                           "--set contact.wall_memory_reset_at_opening=true" ;;
     *) echo "unknown variant '$1' (allowed: liggghts rotation torque_projected torque_liggghts reduce rebuild" \
             "wallreset liggghts_memory)" >&2
