@@ -5,6 +5,7 @@ add_library(dd_solver
   contact/contact_batch.cpp
   geometry/apparatus.cpp
   io/h5.cpp
+  io/safe_file.cpp
   io/liggghts_export.cpp
   io/liggghts_import.cpp
   io/run_file.cpp

@@ -11,6 +11,7 @@
 #include "geometry/frame.hpp"
 #include "io/liggghts_import.hpp"
 #include "io/run_file.hpp"
+#include "io/safe_file.hpp"
 
 namespace {
 
@@ -77,14 +78,29 @@ int run(const Options& o) {
     dump = o.dump.empty() ? dd::io::settled_dump_file(in) : o.dump;
     pk = dd::io::packing_from_dump(c, dump, offset, o.dump_timestep);
   }
+  // No output onto an input (--out <its own dump> would destroy the dump), and the outputs together or not at all.
+  std::vector<std::string> inputs = {case_path, dump};
+  if (!o.dir.empty()) inputs.push_back((fs::path(o.dir) / "liggghts_export.txt").string());
+  inputs.insert(inputs.end(), in.snapshot_files.begin(), in.snapshot_files.end());
+  inputs.push_back(in.mass_file);
+  for (const auto& [out, what] : {std::pair{o.out, "--out"}, std::pair{o.packing_out, "--packing-out"}}) {
+    if (out.empty()) continue;
+    const std::string clash = dd::io::output_clashes(out, inputs);
+    if (!clash.empty())
+      throw dd::ConfigError(std::string(what) + " " + out + " is also an input (" + clash + "); choose another output path");
+  }
+  if (!o.out.empty() && dd::io::same_file(o.out, o.packing_out))
+    throw dd::ConfigError("--out and --packing-out name the same file " + o.out);
+  dd::io::OutputSet outputs;
+  if (!o.out.empty()) outputs.add(o.out, dd::io::run_file_image(c, r));
+  if (!o.packing_out.empty()) outputs.add(o.packing_out, dd::io::packing_image(c, pk.particles, pk.fill_top_z_m));
+  outputs.commit();
   if (!o.out.empty()) {
-    dd::io::write_run_file(o.out, c, r);
     std::printf("dem-import-liggghts: %s | mass loss %.4g kg of %.4g kg | %lld particles, %zu snapshots -> %s\n",
                 r.arching ? "arching" : "flow", r.mass_loss_kg, r.mass_initial_kg,
                 static_cast<long long>(r.particle_count), r.snapshots.size(), o.out.c_str());
   }
   if (!o.packing_out.empty()) {
-    dd::io::write_packing(o.packing_out, c, pk.particles, pk.fill_top_z_m);
     std::printf("dem-import-liggghts: packing of %zu particles, fill top %.4g m, from %s -> %s\n",
                 pk.particles.size(), pk.fill_top_z_m, dump.c_str(), o.packing_out.c_str());
   }

@@ -12,6 +12,7 @@
 #include "case/case_file.hpp"
 #include "core/errors.hpp"
 #include "io/liggghts_export.hpp"
+#include "io/safe_file.hpp"
 #include "run/drawdown_run.hpp"
 #include "run/setup.hpp"
 #include "sim/insertion.hpp"
@@ -34,7 +35,15 @@ struct Options {
   std::string export_liggghts;
   double liggghts_open_time = -1.0;
   std::string liggghts_insertion = "lattice";
+  bool allow_large = false;
 };
+
+/// Refuses an output path that names an input (dem-run c.toml --out c.toml would destroy the case).
+void refuse_clash(const std::string& out, const std::vector<std::string>& inputs, const std::string& what) {
+  if (out.empty()) return;
+  const std::string in = dd::io::output_clashes(out, inputs);
+  if (!in.empty()) throw dd::ConfigError(what + " " + out + " is also an input (" + in + "); choose another output path");
+}
 
 int run(const Options& o) {
   const dd::CaseConfig c = dd::load_case(o.case_path, o.overrides);
@@ -46,6 +55,20 @@ int run(const Options& o) {
   ro.halt_after_steps = o.halt_after_steps;
   ro.save_packing_path = o.save_packing;
   ro.stop_requested = &g_stop;
+  // Before any work: the estimated particles, memory and steps against the limits, and no output onto an input.
+  dd::check_resources(c, dd::ResourceLimits{}, !o.allow_large);
+  const std::vector<std::string> inputs = {o.case_path, c.fill.packing_file};
+  if (!o.export_liggghts.empty()) {
+    for (const char* name : {"in.drawdown", "upper_box.stl", "flaps.stl", "lower_box.stl", "particles.data", "case.toml",
+                             "liggghts_export.txt"})
+      refuse_clash((std::filesystem::path(o.export_liggghts) / name).string(), inputs, "--export-liggghts writes");
+  } else if (!o.check_only) {
+    refuse_clash(ro.out_path, inputs, "--out");
+    refuse_clash(ro.out_path + ".ckpt", inputs, "the checkpoint");
+    refuse_clash(ro.save_packing_path, inputs, "--save-packing");
+    if (!ro.save_packing_path.empty() && dd::io::same_file(ro.save_packing_path, ro.out_path))
+      throw dd::ConfigError("--save-packing and --out name the same file " + ro.out_path);
+  }
   if (!o.export_liggghts.empty()) {
     dd::io::LiggghtsExportOptions eo;
     eo.open_time_s = o.liggghts_open_time;
@@ -103,6 +126,9 @@ int main(int argc, char** argv) {
                  "with --export-liggghts: lattice (our initial particles, default) or pack (fix insert/pack)")
       ->check(CLI::IsMember({"lattice", "pack"}));
   app.add_flag("--print-schema", print_schema, "print every case key as a Markdown table and exit");
+  app.add_flag("--allow-large", o.allow_large,
+               "run cases over the limits checked before a run (2e6 particles, 2e9 steps, 80 % of this machine's "
+               "memory), e.g. on a cluster node");
   app.add_option("--halt-after-steps", o.halt_after_steps, "testing: exit abruptly at this step, as a kill would")
       ->group("");
   try {

@@ -47,7 +47,8 @@ class BinaryReader {
   void vec(std::vector<T>& v) {
     std::uint64_t n = 0;
     get(n);
-    if (n > (std::uint64_t{1} << 34) / sizeof(T)) throw IoError("checkpoint is corrupt (array too large)");
+    if (n > (std::uint64_t{1} << 34) / sizeof(T) || n * sizeof(T) > remaining())
+      throw IoError("checkpoint is corrupt (array too large)");
     v.resize(n);
     in_.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
     if (!in_) throw IoError("checkpoint is truncated");
@@ -55,13 +56,23 @@ class BinaryReader {
   void str(std::string& s) {
     std::uint64_t n = 0;
     get(n);
-    if (n > (std::uint64_t{1} << 30)) throw IoError("checkpoint is corrupt (string too large)");
+    if (n > (std::uint64_t{1} << 30) || n > remaining()) throw IoError("checkpoint is corrupt (string too large)");
     s.resize(n);
     in_.read(s.data(), static_cast<std::streamsize>(n));
     if (!in_) throw IoError("checkpoint is truncated");
   }
 
  private:
+  /// Bytes left in a seekable stream (an array cannot be longer), or no limit for one that is not.
+  std::uint64_t remaining() {
+    const auto pos = in_.tellg();
+    if (pos < 0) return ~std::uint64_t{0};
+    in_.seekg(0, std::ios::end);
+    const auto end = in_.tellg();
+    in_.seekg(pos);
+    return end < pos ? 0 : static_cast<std::uint64_t>(end - pos);
+  }
+
   std::istream& in_;
 };
 

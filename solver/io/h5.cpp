@@ -1,5 +1,9 @@
 #include "io/h5.hpp"
 
+#include <unistd.h>
+
+#include <atomic>
+
 #include "core/errors.hpp"
 
 namespace dd::h5 {
@@ -21,6 +25,7 @@ void close_any(hid_t id) {
     case H5I_DATASPACE: H5Sclose(id); break;
     case H5I_ATTR: H5Aclose(id); break;
     case H5I_DATATYPE: H5Tclose(id); break;
+    case H5I_GENPROP_LST: H5Pclose(id); break;
     default: break;
   }
 }
@@ -85,9 +90,31 @@ Handle create_file(const std::string& path) {
 }
 
 Handle open_file(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // the error stack is per thread: silence it on this one too
   const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (id < 0) throw IoError(path + ": cannot open as HDF5 file");
   return Handle(id);
+}
+
+Handle create_memory_file() {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  // Names must differ between files open at once (the core driver compares open files by name).
+  static std::atomic<unsigned> counter{0};
+  const std::string name = "dd-memory-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".h5";
+  Handle fapl(checked(H5Pcreate(H5P_FILE_ACCESS), "file access properties"));
+  check(H5Pset_fapl_core(fapl, 1 << 20, 0), "core driver");
+  const hid_t id = H5Fcreate(name.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  if (id < 0) throw IoError("HDF5: cannot create a file in memory");
+  return Handle(id);
+}
+
+std::string file_image(hid_t file) {
+  check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush");
+  const ssize_t n = H5Fget_file_image(file, nullptr, 0);
+  if (n < 0) throw IoError("HDF5: size of the file image failed");
+  std::string bytes(static_cast<std::size_t>(n), '\0');
+  if (H5Fget_file_image(file, bytes.data(), bytes.size()) != n) throw IoError("HDF5: file image failed");
+  return bytes;
 }
 
 Handle create_group(hid_t parent, const std::string& name) {

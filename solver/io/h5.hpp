@@ -33,6 +33,12 @@ class Handle {
 Handle create_file(const std::string& path);
 /// Opens a file read-only; throws IoError naming the path.
 Handle open_file(const std::string& path);
+/// Creates a file in memory (the core driver, nothing on disk): writers build their file there and write its
+/// image with io::write_file_atomic, so every byte that reaches the disk is checked and libhdf5 never flushes a
+/// half-written file (the library crashed at exit after a failed close on a full disk).
+Handle create_memory_file();
+/// Flushes a file and returns its complete image (the bytes of the file on disk).
+std::string file_image(hid_t file);
 Handle create_group(hid_t parent, const std::string& name);
 Handle open_group(hid_t parent, const std::string& name);
 bool exists(hid_t parent, const std::string& path);

@@ -9,6 +9,7 @@
 
 #include "core/errors.hpp"
 #include "io/run_file.hpp"
+#include "io/safe_file.hpp"
 #include "geometry/apparatus.hpp"
 #include "run/setup.hpp"
 #include "sim/insertion.hpp"
@@ -281,15 +282,24 @@ LiggghtsExportResult export_liggghts(const CaseConfig& c, const std::string& dir
   check_exportable(c);  // before anything is written
   namespace fs = std::filesystem;
   std::error_code ec;
+  const bool dir_existed = fs::exists(dir, ec);
   fs::create_directories(dir, ec);
   if (ec) throw IoError(dir + ": cannot create directory: " + ec.message());
+  // The deck appears whole or not at all: every file is written to a temporary and checked, then all are renamed.
+  OutputSet outputs;
+  struct RemoveNewDir {  // a folder this call created stays only if the deck was published into it
+    const std::string& dir;
+    bool armed;
+    ~RemoveNewDir() {
+      std::error_code e;
+      if (armed) fs::remove(dir, e);  // only removes an empty folder
+    }
+  } remove_new_dir{dir, !dir_existed};
   const LiggghtsDeckInput in = liggghts_deck_input(c, o);
   LiggghtsExportResult res;
   auto write = [&](const std::string& name, const std::string& text) {
     const std::string path = (fs::path(dir) / name).string();
-    std::ofstream f(path);
-    f << text;
-    if (!f) throw IoError(path + ": cannot write");
+    outputs.add(path, text);
     res.files.push_back(name);
   };
   write("in.drawdown", liggghts_deck(c, o, in));
@@ -326,6 +336,8 @@ LiggghtsExportResult export_liggghts(const CaseConfig& c, const std::string& dir
     info << "snapshot = " << in.snapshot_labels[k] << " snap_" << k + 1 << ".dump\n";
   info << "snapshot = end snap_end.dump\n";
   write("liggghts_export.txt", info.str());
+  outputs.commit();
+  remove_new_dir.armed = false;
   res.particle_count = static_cast<std::int64_t>(in.particles.size());
   res.dt_s = in.dt_s;
   res.total_steps = in.open_step + in.flow_steps;

@@ -22,6 +22,9 @@ class LineReader {
  public:
   explicit LineReader(const std::string& path) : path_(path), in_(path) {
     if (!in_) throw IoError(path + ": cannot open");
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec))
+      throw ConfigError(path + ": not a regular file (a device, pipe or folder cannot be read as LIGGGHTS output)");
   }
   /// Next line; false at end of file.
   bool next(std::string& line) {
@@ -37,6 +40,14 @@ class LineReader {
     throw ConfigError(path_ + ":" + std::to_string(line < 0 ? line_no_ : line) + ": " + msg);
   }
   std::int64_t line_no() const { return line_no_; }
+  /// Bytes from the read position to the end of the file.
+  std::uint64_t bytes_left() {
+    const auto pos = in_.tellg();
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(path_, ec);
+    if (pos < 0 || ec) return ~std::uint64_t{0};
+    return size > static_cast<std::uint64_t>(pos) ? size - static_cast<std::uint64_t>(pos) : 0;
+  }
 
  private:
   std::string path_;
@@ -150,6 +161,11 @@ std::vector<DumpFrame> read_dump_custom(const std::string& path, DumpColumns nee
         r.fail(std::string("column '") + kCols[k].name + "' missing in '" + line + "'");
       }
     }
+    // The header's count against the file's size (an atom line holds at least a character and its newline): a
+    // header claiming 1e18 atoms is refused at once; a file cut inside its last atoms fails below, at that line.
+    if (static_cast<std::uint64_t>(n) > r.bytes_left() / 2)
+      r.fail("the header promises " + std::to_string(n) + " atoms, more than the " + std::to_string(r.bytes_left()) +
+             " bytes left in the file can hold (truncated?)");
     for (std::int64_t a = 0; a < n; ++a) {
       r.require(line, "atom " + std::to_string(a + 1) + " of " + std::to_string(n));
       const auto tok = split(line);
@@ -196,7 +212,7 @@ MassSeries read_mass_file(const std::string& path) {
       r.fail("expected " + std::to_string(ncols) + " columns as on the first row, found " + std::to_string(tok.size()));
     std::vector<double> v(tok.size());
     for (std::size_t k = 0; k < tok.size(); ++k)
-      if (!parse_double(tok[k], v[k])) r.fail("bad number '" + tok[k] + "'");
+      if (!parse_double(tok[k], v[k]) || !std::isfinite(v[k])) r.fail("bad number '" + tok[k] + "' (finite numbers only)");
     m.time_s.push_back(v[0]);
     m.mass_upper_kg.push_back(v[1]);
     const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -222,7 +238,8 @@ LiggghtsImportInputs read_export_info(const std::string& dir) {
     if (eq == std::string::npos) r.fail("expected 'key = value', found '" + t + "'");
     const std::string key = trim(t.substr(0, eq)), val = trim(t.substr(eq + 1));
     if (key == "dt_s") {
-      if (!parse_double(val, in.dt_s) || in.dt_s <= 0) r.fail("bad dt_s '" + val + "'");
+      if (!parse_double(val, in.dt_s) || !(in.dt_s > 0) || !std::isfinite(in.dt_s))
+        r.fail("bad dt_s '" + val + "' (a finite number > 0)");
       have_dt = true;
     } else if (key == "open_step") {
       if (!parse_int(val, in.open_step)) r.fail("bad open_step '" + val + "'");
@@ -243,7 +260,8 @@ LiggghtsImportInputs read_export_info(const std::string& dir) {
 RunResult import_liggghts_run(const CaseConfig& c, const LiggghtsImportInputs& in) {
   if (in.snapshot_files.size() < 2 || in.snapshot_files.size() != in.snapshot_labels.size())
     throw ConfigError("a LIGGGHTS import needs labelled snapshots, at least the settled and the end state");
-  if (in.dt_s <= 0) throw ConfigError("a LIGGGHTS import needs the time step dt_s > 0");
+  if (!(in.dt_s > 0) || !std::isfinite(in.dt_s))
+    throw ConfigError("a LIGGGHTS import needs a finite time step dt_s > 0");
   RunResult r;
   r.message = "imported from LIGGGHTS dumps";
   const double rho = c.particles.density_kg_m3;

@@ -8,6 +8,7 @@
 
 #include "core/errors.hpp"
 #include "io/h5.hpp"
+#include "io/safe_file.hpp"
 #include "sim/insertion.hpp"
 
 #ifndef DD_VERSION
@@ -42,21 +43,15 @@ void write_case(hid_t file, const CaseConfig& c) {
   h5::write_attr(g, "overrides", join_lines(c.overrides));
 }
 
-void finish(const std::string& part, const std::string& path) {
-  std::error_code ec;
-  std::filesystem::rename(part, path, ec);
-  if (ec) {
-    std::filesystem::remove(part, ec);
-    throw IoError(path + ": cannot rename the finished file into place");
-  }
-}
-
 }  // namespace
 
 void write_run_file(const std::string& path, const CaseConfig& c, const RunResult& r) {
-  const std::string part = path + ".part";
-  try {
-    auto f = h5::create_file(part);
+  io::write_file_atomic(path, run_file_image(c, r));
+}
+
+std::string run_file_image(const CaseConfig& c, const RunResult& r) {
+  {
+    auto f = h5::create_memory_file();
     h5::write_attr(f, "format", std::string("drawdown-dem-run"));
     h5::write_attr(f, "format_version", std::int64_t{1});
     write_case(f, c);
@@ -116,18 +111,19 @@ void write_run_file(const std::string& path, const CaseConfig& c, const RunResul
       h5::write_attr(s, "stop_reason", r.stop_reason);
       h5::write_attr(s, "message", r.message);
     }
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(part, ec);
-    throw;
+    std::string image = h5::file_image(f);
+    f.close();
+    return image;
   }
-  finish(part, path);
 }
 
 void write_packing(const std::string& path, const CaseConfig& c, const Particles& p, double fill_top_z_m) {
-  const std::string part = path + ".part";
-  try {
-    auto f = h5::create_file(part);
+  io::write_file_atomic(path, packing_image(c, p, fill_top_z_m));
+}
+
+std::string packing_image(const CaseConfig& c, const Particles& p, double fill_top_z_m) {
+  {
+    auto f = h5::create_memory_file();
     h5::write_attr(f, "format", std::string("drawdown-dem-packing"));
     h5::write_attr(f, "format_version", std::int64_t{1});
     h5::write_attr(f, "fill_top_z_m", fill_top_z_m);
@@ -136,16 +132,15 @@ void write_packing(const std::string& path, const CaseConfig& c, const Particles
     h5::write_dataset(f, "id", p.id);
     h5::write_dataset(f, "position_m", p.x);
     h5::write_dataset(f, "radius_m", p.radius);
-    f.close();  // renamed into place only after a successful close
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(part, ec);
-    throw;
+    std::string image = h5::file_image(f);
+    f.close();
+    return image;
   }
-  finish(part, path);
 }
 
-Packing read_packing(const std::string& path, const CaseConfig& c) {
+namespace {
+
+Packing read_packing_in_process(const std::string& path, const CaseConfig& c) {
   auto f = h5::open_file(path);
   if (!h5::exists(f, "position_m") || !h5::exists(f, "radius_m") || !h5::exists(f, "id"))
     throw IoError(path + ": not a packing file (needs datasets id, position_m, radius_m)");
@@ -157,8 +152,12 @@ Packing read_packing(const std::string& path, const CaseConfig& c) {
   const double rmin = min_radius(c.particles), rmax = max_radius(c.particles);
   const auto& a = c.apparatus;
   Packing out;
+  if (!h5::has_attr(f, "fill_top_z_m")) throw IoError(path + ": not a packing file (no attribute fill_top_z_m)");
   out.fill_top_z_m = h5::read_attr_double(f, "fill_top_z_m");
+  if (!std::isfinite(out.fill_top_z_m)) throw ConfigError(path + ": fill_top_z_m is not a finite number");
   for (std::size_t i = 0; i < x.size(); ++i) {
+    if (!x[i].allFinite() || !std::isfinite(r[i]))
+      throw ConfigError(path + ": particle " + std::to_string(id[i]) + " has a position or radius that is not a finite number");
     if (r[i] < rmin * (1 - 1e-9) || r[i] > rmax * (1 + 1e-9))
       throw ConfigError(path + ": particle " + std::to_string(id[i]) + " has radius " + std::to_string(r[i]) +
                         " m outside the case's distribution [" + std::to_string(rmin) + ", " + std::to_string(rmax) + "] m");
@@ -169,44 +168,49 @@ Packing read_packing(const std::string& path, const CaseConfig& c) {
   return out;
 }
 
-void write_vtp(const std::string& path, const Snapshot& s) {
-  const std::string part = path + ".part";
-  {
-    std::ofstream o(part);
-    if (!o) throw IoError(path + ": cannot write VTK file");
-    o.precision(9);
-    const std::size_t n = s.x.size();
-    o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
-      << "<PolyData><Piece NumberOfPoints=\"" << n << "\" NumberOfVerts=\"0\" NumberOfLines=\"0\" "
-      << "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" "
-      << "format=\"ascii\">\n";
-    for (const auto& p : s.x) o << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
-    o << "</DataArray></Points>\n<PointData Scalars=\"radius\">\n"
-      << "<DataArray type=\"Float64\" Name=\"radius\" format=\"ascii\">\n";
-    for (double r : s.radius) o << r << '\n';
-    o << "</DataArray>\n<DataArray type=\"Int64\" Name=\"id\" format=\"ascii\">\n";
-    for (auto i : s.id) o << i << '\n';
-    o << "</DataArray>\n<DataArray type=\"Float64\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">\n";
-    for (const auto& v : s.v) o << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
-    o << "</DataArray>\n<DataArray type=\"Float64\" Name=\"angular_velocity\" NumberOfComponents=\"3\" format=\"ascii\">\n";
-    for (const auto& w : s.w) o << w.x() << ' ' << w.y() << ' ' << w.z() << '\n';
-    o << "</DataArray>\n</PointData>\n</Piece></PolyData></VTKFile>\n";
-    if (!o) throw IoError(path + ": write failed");
+}  // namespace
+
+Packing read_packing(const std::string& path, const CaseConfig& c) {
+  // libhdf5 can crash on damaged metadata: the file is read once in a child process first.
+  if (!survives_in_child([&] { (void)read_packing_in_process(path, c); }))
+    throw IoError(path + ": packing file is damaged (the HDF5 library crashed reading it)");
+  try {
+    return read_packing_in_process(path, c);
+  } catch (const IoError& e) {
+    const std::string what = e.what();
+    throw IoError(what.rfind(path, 0) == 0 ? what : path + ": " + what);
   }
-  finish(part, path);
+}
+
+void write_vtp(const std::string& path, const Snapshot& s) {
+  std::ostringstream o;
+  o.precision(9);
+  const std::size_t n = s.x.size();
+  o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+    << "<PolyData><Piece NumberOfPoints=\"" << n << "\" NumberOfVerts=\"0\" NumberOfLines=\"0\" "
+    << "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" "
+    << "format=\"ascii\">\n";
+  for (const auto& p : s.x) o << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+  o << "</DataArray></Points>\n<PointData Scalars=\"radius\">\n"
+    << "<DataArray type=\"Float64\" Name=\"radius\" format=\"ascii\">\n";
+  for (double r : s.radius) o << r << '\n';
+  o << "</DataArray>\n<DataArray type=\"Int64\" Name=\"id\" format=\"ascii\">\n";
+  for (auto i : s.id) o << i << '\n';
+  o << "</DataArray>\n<DataArray type=\"Float64\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">\n";
+  for (const auto& v : s.v) o << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
+  o << "</DataArray>\n<DataArray type=\"Float64\" Name=\"angular_velocity\" NumberOfComponents=\"3\" format=\"ascii\">\n";
+  for (const auto& w : s.w) o << w.x() << ' ' << w.y() << ' ' << w.z() << '\n';
+  o << "</DataArray>\n</PointData>\n</Piece></PolyData></VTKFile>\n";
+  write_file_atomic(path, o.str());
 }
 
 void write_pvd(const std::string& path, const std::vector<std::string>& files, const std::vector<double>& times) {
-  const std::string part = path + ".part";
-  {
-    std::ofstream o(part);
-    if (!o) throw IoError(path + ": cannot write");
-    o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n";
-    for (std::size_t k = 0; k < files.size(); ++k)
-      o << "<DataSet timestep=\"" << times[k] << "\" file=\"" << files[k] << "\"/>\n";
-    o << "</Collection>\n</VTKFile>\n";
-  }
-  finish(part, path);
+  std::ostringstream o;
+  o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n";
+  for (std::size_t k = 0; k < files.size(); ++k)
+    o << "<DataSet timestep=\"" << times[k] << "\" file=\"" << files[k] << "\"/>\n";
+  o << "</Collection>\n</VTKFile>\n";
+  write_file_atomic(path, o.str());
 }
 
 }  // namespace dd::io

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -15,13 +16,15 @@
 #include "core/errors.hpp"
 #include "io/binary_stream.hpp"
 #include "io/run_file.hpp"
+#include "io/safe_file.hpp"
 #include "run/setup.hpp"
 #include "sim/insertion.hpp"
 
 namespace dd {
 namespace {
 
-constexpr char kCheckpointMagic[9] = "DDCKPT02";
+constexpr char kCheckpointMagic[9] = "DDCKPT03";
+constexpr char kCheckpointMagicV2[9] = "DDCKPT02";  ///< read too: the format before the checksum
 
 /// Driver bookkeeping that a checkpoint must carry besides the particle state.
 struct DriverState {
@@ -367,41 +370,73 @@ class Runner {
     res_.max_rotational_ke_settled_j = st_.max_rot_ke_settle;
   }
 
+  /// The checkpoint file: magic "DDCKPT03" (the format version), the payload's size and its FNV-1a 64 checksum
+  /// (uint64 each), then the payload (case, threads, driver state, load cell, snapshots, VTK list, particle
+  /// state). Written whole through io::write_file_atomic, so a full disk leaves the previous checkpoint.
   void write_checkpoint() {
-    const std::string part = checkpoint_path() + ".part";
-    {
-      std::ofstream out(part, std::ios::binary);
-      if (!out) throw IoError(part + ": cannot write checkpoint");
-      io::BinaryWriter w(out);
-      out.write(kCheckpointMagic, 8);
-      w.str(c_.resolved_toml);
-      w.put(static_cast<std::int32_t>(o_.threads));
-      w.put(st_);
-      w.vec(res_.loadcell.time_s);
-      w.vec(res_.loadcell.mass_upper_kg);
-      w.vec(res_.loadcell.mass_lower_kg);
-      w.vec(res_.loadcell.force_upper_n);
-      w.put(static_cast<std::uint64_t>(res_.snapshots.size()));
-      for (const auto& s : res_.snapshots) save_snapshot(w, s);
-      w.put(static_cast<std::uint64_t>(vtk_files_.size()));
-      for (std::size_t k = 0; k < vtk_files_.size(); ++k) {
-        w.str(vtk_files_[k]);
-        w.put(vtk_times_[k]);
-      }
-      sim_->save_state(out);
-      if (!out) throw IoError(part + ": checkpoint write failed");
+    std::ostringstream out(std::ios::binary);
+    io::BinaryWriter w(out);
+    w.str(c_.resolved_toml);
+    w.put(static_cast<std::int32_t>(o_.threads));
+    w.put(st_);
+    w.vec(res_.loadcell.time_s);
+    w.vec(res_.loadcell.mass_upper_kg);
+    w.vec(res_.loadcell.mass_lower_kg);
+    w.vec(res_.loadcell.force_upper_n);
+    w.put(static_cast<std::uint64_t>(res_.snapshots.size()));
+    for (const auto& s : res_.snapshots) save_snapshot(w, s);
+    w.put(static_cast<std::uint64_t>(vtk_files_.size()));
+    for (std::size_t k = 0; k < vtk_files_.size(); ++k) {
+      w.str(vtk_files_[k]);
+      w.put(vtk_times_[k]);
     }
-    std::filesystem::rename(part, checkpoint_path());
+    sim_->save_state(out);
+    if (!out) throw IoError(checkpoint_path() + ": checkpoint could not be assembled in memory");
+    const std::string payload = out.str();
+    std::ostringstream head(std::ios::binary);
+    io::BinaryWriter hw(head);
+    head.write(kCheckpointMagic, 8);
+    hw.put(static_cast<std::uint64_t>(payload.size()));
+    hw.put(io::fnv1a64(payload));
+    io::write_file_atomic(checkpoint_path(), head.str() + payload);
   }
 
   void load_checkpoint() {
     const std::string path = checkpoint_path();
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw IoError(path + ": cannot open checkpoint");
-    char magic[8];
-    in.read(magic, 8);
-    if (!in || std::string(magic, 8) != std::string(kCheckpointMagic, 8))
-      throw IoError(path + ": not a drawdown-dem checkpoint");
+    std::string bytes;
+    try {
+      bytes = io::read_input_file(path, std::uint64_t{1} << 40, "checkpoint");
+    } catch (const ConfigError& e) {
+      throw IoError(e.what());
+    }
+    if (bytes.size() < 8 || bytes.compare(0, 6, "DDCKPT") != 0) throw IoError(path + ": not a drawdown-dem checkpoint");
+    const std::string magic = bytes.substr(0, 8);
+    std::size_t start = 8;
+    if (magic == kCheckpointMagic) {
+      std::uint64_t size = 0, sum = 0;
+      if (bytes.size() < 24) throw IoError(path + ": checkpoint is truncated (header)");
+      std::memcpy(&size, bytes.data() + 8, 8);
+      std::memcpy(&sum, bytes.data() + 16, 8);
+      start = 24;
+      if (size != bytes.size() - start)
+        throw IoError(path + ": checkpoint is truncated or damaged (" + std::to_string(bytes.size() - start) +
+                      " payload bytes, the header says " + std::to_string(size) + ")");
+      if (io::fnv1a64(std::string_view(bytes).substr(start)) != sum)
+        throw IoError(path + ": checkpoint is damaged (checksum mismatch)");
+    } else if (magic != kCheckpointMagicV2) {  // format 02: no checksum, read as before
+      throw IoError(path + ": checkpoint format " + magic.substr(6) + " is not one this build reads (02, 03)");
+    }
+    std::istringstream in(bytes.substr(start), std::ios::binary);
+    bytes.clear();
+    try {
+      load_checkpoint_payload(path, in);
+    } catch (const IoError& e) {
+      const std::string what = e.what();
+      throw IoError(what.rfind(path, 0) == 0 ? what : path + ": " + what);
+    }
+  }
+
+  void load_checkpoint_payload(const std::string& path, std::istream& in) {
     io::BinaryReader r(in);
     std::string toml;
     r.str(toml);
@@ -417,6 +452,10 @@ class Runner {
     r.vec(res_.loadcell.mass_upper_kg);
     r.vec(res_.loadcell.mass_lower_kg);
     r.vec(res_.loadcell.force_upper_n);
+    const std::size_t samples = res_.loadcell.time_s.size();
+    if (res_.loadcell.mass_upper_kg.size() != samples || res_.loadcell.mass_lower_kg.size() != samples ||
+        res_.loadcell.force_upper_n.size() != samples)
+      throw IoError("checkpoint is corrupt (load-cell series of different lengths)");
     std::uint64_t ns = 0;
     r.get(ns);
     if (ns > 100000) throw IoError(path + ": checkpoint is corrupt");
@@ -432,6 +471,7 @@ class Runner {
       vtk_files_.push_back(f);
       vtk_times_.push_back(t);
     }
+    if (st_.phase != 0 && st_.phase != 1) throw IoError("checkpoint is corrupt (phase " + std::to_string(st_.phase) + ")");
     walls_ = apparatus_walls(c_, st_.fill_top);
     sim_ = std::make_unique<Simulation>(Simulation::from_state(make_setup(c_, walls_, ts_, o_.threads), in));
   }

@@ -1,6 +1,9 @@
 #include "run/setup.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include "core/errors.hpp"
@@ -72,6 +75,66 @@ void check_cohesion_stability(const CaseConfig& c) {
   for (const WallMaterial* w : {&c.walls_upper_box, &c.walls_flaps, &c.walls_lower_box}) {
     const auto pw = wall_pair_constants(c, *w);
     check("AED", pw.ced_j_m3, pw.e_star, w->youngs_modulus_pa);
+  }
+}
+
+ResourceEstimate estimate_resources(const CaseConfig& c) {
+  ResourceEstimate e;
+  const auto& a = c.apparatus;
+  // As particle_count_for_fill, in floating point: a radius of 1e-7 m must give a huge number, not an overflow.
+  e.particles = c.fill.particle_count > 0
+                    ? static_cast<double>(c.fill.particle_count)
+                    : c.fill.packing_fraction * a.upper_width_m * a.upper_depth_m * a.fill_height_m /
+                          mean_particle_volume(c.particles);
+  const double dt = choose_time_step(c).dt_s;
+  e.steps = (c.fill.settle_max_time_s + c.time.flow_time_s) / dt;
+  // Per particle: the state and its reordering copy (~0.8 kB), the neighbour list and its spare (~1.1 kB), the
+  // wall contacts; then ~0.2 kB per stored snapshot (in the run and again in the run file's image).
+  const double snapshots = static_cast<double>(c.output.snapshot_times_s.size()) + 2.0;
+  e.memory_bytes = e.particles * (2500.0 + 200.0 * snapshots);
+  return e;
+}
+
+void check_resources(const CaseConfig& c, const ResourceLimits& limits, bool enforce_limits) {
+  const ResourceEstimate e = estimate_resources(c);
+  const double dt = choose_time_step(c).dt_s;
+  std::ostringstream os;
+  if (!std::isfinite(e.steps) || !(dt > 0) || !std::isfinite(e.particles)) {
+    os << "the run cannot be estimated (time step " << dt << " s, " << e.particles << " particles): check time.dt_s "
+       << "and the particle sizes";
+    throw ConfigError(os.str());
+  }
+  const double interval_s = static_cast<double>(c.guards.check_interval_steps) * dt;
+  if (interval_s > c.fill.settle_max_time_s + c.time.flow_time_s) {
+    os << "guards.check_interval_steps = " << c.guards.check_interval_steps << " steps of " << dt << " s is "
+       << interval_s << " s, longer than the whole run (" << c.fill.settle_max_time_s + c.time.flow_time_s
+       << " s): the settling check, and so the opening of the flaps, would never happen; use at most "
+       << std::max<double>(1.0, std::floor((c.fill.settle_max_time_s + c.time.flow_time_s) / dt)) << " steps";
+    throw ConfigError(os.str());
+  }
+  if (!enforce_limits) return;
+  double mem_limit = limits.max_memory_bytes;
+  if (!(mem_limit > 0)) {
+    const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+    mem_limit = pages > 0 && page > 0 ? 0.8 * static_cast<double>(pages) * static_cast<double>(page) : 1e300;
+  }
+  os.precision(3);
+  if (e.particles > limits.max_particles) {
+    os << "about " << e.particles << " particles (fill volume / particle volume at fill.packing_fraction) exceed the "
+       << "limit of " << limits.max_particles << " for one run here; check the radii and the apparatus, or pass "
+       << "--allow-large (a cluster run)";
+    throw ConfigError(os.str());
+  }
+  if (e.memory_bytes > mem_limit) {
+    os << "the run needs about " << e.memory_bytes / 1e9 << " GB of memory (" << e.particles << " particles), more "
+       << "than the " << mem_limit / 1e9 << " GB allowed here (80 % of this machine's memory); pass --allow-large "
+       << "to run anyway";
+    throw ConfigError(os.str());
+  }
+  if (e.steps > limits.max_steps) {
+    os << "about " << e.steps << " time steps of " << dt << " s ((fill.settle_max_time_s + time.flow_time_s) / dt) "
+       << "exceed the limit of " << limits.max_steps << "; check time.dt_s, or pass --allow-large";
+    throw ConfigError(os.str());
   }
 }
 

@@ -23,6 +23,27 @@ contact::CapillaryConstants capillary_constants(const CaseConfig& c);
 /// for particle pairs (CED) and particle-wall contacts (AED). Throws PhysicsError naming CED/AED, E and the limit.
 void check_cohesion_stability(const CaseConfig& c);
 
+/// What a case will need, estimated before any work: particles (fill.particle_count or the fill volume at the
+/// packing fraction), time steps ((fill.settle_max_time_s + time.flow_time_s) / dt, an upper bound) and memory.
+struct ResourceEstimate {
+  double particles = 0.0;
+  double steps = 0.0;
+  double memory_bytes = 0.0;
+};
+ResourceEstimate estimate_resources(const CaseConfig& c);
+
+/// The limits dem-run checks before it starts (docs/architecture.md, "Reliability"); `dem-run --allow-large` lifts them.
+struct ResourceLimits {
+  double max_particles = 2e6;
+  double max_steps = 2e9;
+  double max_memory_bytes = 0.0;  ///< 0: 80 % of this machine's physical memory
+};
+
+/// Refuses, with a ConfigError naming the estimate, the limit and --allow-large, a case over `limits`; and, always,
+/// one whose guards.check_interval_steps is longer than the whole run (no settling check, and so no opening of
+/// the flaps, could ever happen) or whose step count is not a finite number.
+void check_resources(const CaseConfig& c, const ResourceLimits& limits, bool enforce_limits = true);
+
 /// Walls of the apparatus with walls tall enough for the loose initial fill (top_z_m).
 ApparatusWalls apparatus_walls(const CaseConfig& c, double fill_top_z_m);
 

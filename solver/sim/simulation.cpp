@@ -855,6 +855,34 @@ void Simulation::load_state(std::istream& in) {
     throw IoError("checkpoint does not match this case (walls or thread count differ)");
   if (setup_.capillary.on ? nlist_.bridge.size() != nlist_.neighbors.size() : !nlist_.bridge.empty())
     throw IoError("checkpoint does not match this case (capillary bridges on in one, off in the other)");
+  // A checkpoint that passed its checksum but does not hold together (a bug, or a hand-made file) is refused here
+  // rather than read out of bounds later.
+  const std::size_t n = p_.id.size();
+  const bool sizes_ok = p_.x.size() == n && p_.v.size() == n && p_.w.size() == n && p_.f.size() == n &&
+                        p_.t.size() == n && p_.radius.size() == n && p_.mass.size() == n && p_.inv_mass.size() == n &&
+                        p_.inv_inertia.size() == n && p_.wall_contacts.size() == n && x_ref_.size() == n &&
+                        wall_force_.size() == setup_.walls.size() && nlist_.offsets.size() == n + 1 &&
+                        nlist_.history.size() == nlist_.neighbors.size();
+  if (!sizes_ok) throw IoError("checkpoint is corrupt (particle or neighbour arrays of inconsistent sizes)");
+  if (nlist_.offsets.front() != 0 || nlist_.offsets.back() != static_cast<std::int64_t>(nlist_.neighbors.size()))
+    throw IoError("checkpoint is corrupt (neighbour list offsets)");
+  for (std::size_t i = 0; i < n; ++i) {
+    if (nlist_.offsets[i + 1] < nlist_.offsets[i]) throw IoError("checkpoint is corrupt (neighbour list offsets)");
+    for (std::int64_t k = nlist_.offsets[i]; k < nlist_.offsets[i + 1]; ++k) {
+      const std::int32_t j = nlist_.neighbors[static_cast<std::size_t>(k)];
+      if (j <= static_cast<std::int64_t>(i) || j >= static_cast<std::int64_t>(n))
+        throw IoError("checkpoint is corrupt (neighbour index out of range)");
+    }
+    if (!(p_.radius[i] > 0) || !std::isfinite(p_.radius[i]) || !p_.x[i].allFinite() || !(p_.mass[i] > 0))
+      throw IoError("checkpoint is corrupt (particle " + std::to_string(i) + ": radius, mass or position)");
+    for (const auto& slot : p_.wall_contacts[i])
+      if (slot.wall < -1 || slot.wall >= static_cast<int>(setup_.walls.size()))
+        throw IoError("checkpoint is corrupt (wall contact names no wall)");
+  }
+  for (std::size_t k = 0; k < nlist_.thread_rows.size(); ++k)
+    if (nlist_.thread_rows[k] > n || (k > 0 && nlist_.thread_rows[k] < nlist_.thread_rows[k - 1]))
+      throw IoError("checkpoint is corrupt (thread rows)");
+  if (!std::isfinite(time_s_) || steps_ < 0) throw IoError("checkpoint is corrupt (time or step count)");
   for (std::size_t k = 0; k < active.size(); ++k) setup_.walls[k].active = active[k] != 0;
   nlist_.set_thread_extents();
   nlist_.set_live();

@@ -19,7 +19,8 @@ add_executable(solver_tests
   settled_bed_energy_test.cpp
   sjkr_test.cpp
   team_barrier_test.cpp
-  threading_test.cpp)
+  threading_test.cpp
+  reliability_test.cpp)
 target_link_libraries(solver_tests PRIVATE dd_solver dd_test_main)
 target_include_directories(solver_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(solver_tests PRIVATE DEM_RUN_EXE="$<TARGET_FILE:dem-run>"
