@@ -19,7 +19,9 @@
 #include "postproc/io/run_file.hpp"
 #include "postproc/particles/particle_profiles.hpp"
 #include "postproc/particles/synthetic_heap.hpp"
+#include "solver/core/errors.hpp"
 #include "solver/geometry/frame.hpp"
+#include "solver/io/safe_file.hpp"
 
 namespace pp = dd::postproc;
 namespace fs = std::filesystem;
@@ -61,6 +63,18 @@ pp::Particles load_particles(const std::string& path, const std::string& snapsho
   pp::Particles p = pp::read_liggghts_dump(path, snapshot.empty() ? -1 : std::stol(snapshot)).particles;
   pp::apply_frame_offset(p, frame_offset_m);
   return p;
+}
+
+/// Refuses an output that names one of the inputs (it would be destroyed): InputError naming both.
+void refuse_clash(const std::string& out, const std::vector<std::string>& inputs, const std::string& what) {
+  if (out.empty()) return;
+  const std::string in = dd::io::output_clashes(out, inputs);
+  if (!in.empty()) throw pp::InputError(out, what + " is also an input (" + in + "); choose another output path");
+}
+
+/// Stages an output of this command: written (checked) to its temporary now, published by commit().
+void stage(dd::io::OutputSet& outputs, const std::string& path, const std::string& bytes) {
+  outputs.add(path, bytes, pp::temp_path_for(path));
 }
 
 struct Common {
@@ -159,8 +173,12 @@ int main(int argc, char** argv) {
       pp::SyntheticPhotoOptions po;
       po.seed = s_seed;
       const pp::SyntheticPhoto ph = pp::render_synthetic_photo(sc, po);
-      pp::save_calibration(s_calib_out, ph.calibration);
-      pp::save_image(s_out, ph.image, 95);
+      refuse_clash(s_out, {s_calib_out, co.case_path}, "--out");
+      refuse_clash(s_calib_out, {co.case_path}, "--calib-out");
+      dd::io::OutputSet outputs;  // photo and calibration together or not at all
+      stage(outputs, s_calib_out, pp::calibration_text(ph.calibration));
+      stage(outputs, s_out, pp::encode_image(s_out, ph.image, 95));
+      outputs.commit();
       std::cout << "wrote " << s_out << " and " << s_calib_out << "\n";
       return 0;
     }
@@ -171,8 +189,12 @@ int main(int argc, char** argv) {
       std::tie(sc.shear_left_deg, sc.shear_right_deg) = parse_pair(h_shear, "--shear");
       std::tie(sc.aor_left_deg, sc.aor_right_deg) = parse_pair(h_aor, "--aor");
       const pp::Particles p = pp::synthetic_heap(sc, 1e-3 * h_radius_mm, 1);
-      pp::write_run_file(h_out, sc.geometry, {{"end", 0.0, p}}, 0.0, "flow");
-      if (!h_dump.empty()) pp::write_liggghts_dump(h_dump, p, 0);
+      refuse_clash(h_out, {h_dump, co.case_path}, "--out");
+      refuse_clash(h_dump, {co.case_path}, "--dump");
+      dd::io::OutputSet outputs;  // run file and dump together or not at all
+      stage(outputs, h_out, pp::run_file_bytes(sc.geometry, {{"end", 0.0, p}}, 0.0, "flow"));
+      if (!h_dump.empty()) stage(outputs, h_dump, pp::liggghts_dump_text(p, 0));
+      outputs.commit();
       std::cout << "wrote " << h_out << " (" << p.size() << " particles)\n";
       return 0;
     }
@@ -184,8 +206,12 @@ int main(int argc, char** argv) {
       const pp::Calibration cam = co.calib_path.empty() ? pp::Calibration{} : pp::load_calibration(co.calib_path);
       const cv::Mat img = pp::render_snapshot(p, g, co.calib_path.empty() ? nullptr : &cam, {}, &used);
       used.geometry = g;
-      pp::save_image(r_out, img);
-      if (!r_calib_out.empty()) pp::save_calibration(r_calib_out, used);
+      refuse_clash(r_out, {r_in, r_calib_out, co.case_path, co.calib_path}, "--out");
+      refuse_clash(r_calib_out, {r_in, co.case_path, co.calib_path}, "--calib-out");
+      dd::io::OutputSet outputs;
+      stage(outputs, r_out, pp::encode_image(r_out, img));
+      if (!r_calib_out.empty()) stage(outputs, r_calib_out, pp::calibration_text(used));
+      outputs.commit();
       std::cout << "wrote " << r_out << "\n";
       return 0;
     }
@@ -204,6 +230,7 @@ int main(int argc, char** argv) {
       const pp::PhotoMeasurement sm = pp::measure_photo(sim, cal, sim_g, mo.photo, f_sim);
       const cv::Mat fig = pp::side_by_side(pp::annotate_drawdown(photo, cal, pm.angles, "experiment"), "experiment: " + fs::path(f_photo).filename().string(),
                                            pp::annotate_drawdown(sim, cal, sm.angles, "simulation"), "simulation: " + fs::path(f_sim).filename().string());
+      refuse_clash(f_out, {f_photo, f_sim, co.case_path, co.calib_path}, "--out");
       pp::save_image(f_out, fig);
       std::cout << "wrote " << f_out << "\n";
       return 0;
@@ -220,16 +247,37 @@ int main(int argc, char** argv) {
       if (csv.empty()) csv = (fs::path(out_dir) / "angles.csv").string();
       if (json.empty()) json = (fs::path(out_dir) / "angles.json").string();
     }
+    // Outputs must not overwrite inputs (--csv r.h5 would destroy the run file).
+    std::vector<std::string> inputs_used = files;
+    inputs_used.push_back(co.case_path);
+    inputs_used.push_back(co.calib_path);
+    const std::string by_opening =
+        csv.empty() ? "" : (fs::path(csv).parent_path() / (fs::path(csv).stem().string() + "_by_opening.csv")).string();
+    refuse_clash(csv, inputs_used, "--csv");
+    refuse_clash(by_opening, inputs_used, "the aggregate CSV");
+    refuse_clash(json, inputs_used, "--json");
+    refuse_clash(annotate, inputs_used, "--annotate");
+    // Every output of the batch (annotated PNGs, CSVs, JSON) is staged and published together at the end: a batch
+    // that fails leaves none of them.
+    dd::io::OutputSet outputs;
     std::vector<pp::ResultRow> rows;
     for (const auto& f : files) {
       pp::MeasureOptions o = mo;
-      if (!annotate.empty()) o.annotate_path = annotate;
-      else if (!out_dir.empty()) o.annotate_path = (fs::path(out_dir) / (fs::path(f).stem().string() + "_annotated.png")).string();
+      std::string png;
+      if (!annotate.empty()) png = annotate;
+      else if (!out_dir.empty()) png = (fs::path(out_dir) / (fs::path(f).stem().string() + "_annotated.png")).string();
+      refuse_clash(png, inputs_used, "the annotated image");
+      if (!png.empty()) o.annotate_path = pp::temp_path_for(png);
       try {
         const auto r = pp::measure_file(f, o);
+        if (!png.empty() && fs::exists(o.annotate_path)) outputs.adopt(o.annotate_path, png);
         for (const std::string& note : pp::measurement_notes(r)) std::cerr << "dem-angles: " << note << "\n";
         rows.insert(rows.end(), r.begin(), r.end());
       } catch (const pp::Error& e) {
+        if (!png.empty()) {
+          std::error_code ec;
+          fs::remove(o.annotate_path, ec);
+        }
         if (!keep_going) throw;
         std::cerr << "dem-angles: skipped: " << e.what() << "\n";
         worst = std::max(worst, dynamic_cast<const pp::IoError*>(&e) ? kExitIo : kExitBadInput);
@@ -237,12 +285,15 @@ int main(int argc, char** argv) {
     }
     const auto agg = pp::aggregate_by_opening(rows);
     if (!csv.empty()) {
-      pp::write_text_atomic(csv, pp::rows_to_csv(rows));
-      const fs::path c(csv);
-      pp::write_text_atomic((c.parent_path() / (c.stem().string() + "_by_opening.csv")).string(), pp::aggregate_to_csv(agg));
+      stage(outputs, csv, pp::rows_to_csv(rows));
+      stage(outputs, by_opening, pp::aggregate_to_csv(agg));
     }
-    if (!json.empty()) pp::write_text_atomic(json, pp::to_json(rows, agg));
+    if (!json.empty()) stage(outputs, json, pp::to_json(rows, agg));
+    outputs.commit();
     std::cout << pp::to_console(rows, agg);
+  } catch (const dd::IoError& e) {  // the checked writer (solver/io/safe_file.hpp): a full disk, a failed rename
+    std::cerr << "dem-angles: I/O error: " << e.what() << "\n";
+    return kExitIo;
   } catch (const pp::IoError& e) {
     std::cerr << "dem-angles: I/O error: " << e.what() << "\n";
     return kExitIo;

@@ -8,6 +8,8 @@
 #include <toml++/toml.h>
 
 #include "postproc/errors.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/safe_file.hpp"
 #include "postproc/io/atomic_write.hpp"
 
 namespace dd::postproc {
@@ -105,7 +107,11 @@ Calibration load_calibration(const std::string& path) {
   if (!std::ifstream(path)) throw IoError(path, "cannot open calibration file");
   toml::table tbl;
   try {
-    tbl = toml::parse_file(path);
+    tbl = toml::parse(dd::io::read_input_file(path, std::uint64_t{1} << 24, "calibration file"), path);
+  } catch (const dd::IoError& e) {
+    throw as_postproc_io_error(path, e);
+  } catch (const dd::ConfigError& e) {  // not a regular file, too large
+    throw InputError(path, as_postproc_io_error(path, e).problem());
   } catch (const toml::parse_error& e) {
     throw InputError(path, std::string(e.description()), static_cast<long>(e.source().begin.line));
   }
@@ -152,7 +158,9 @@ Calibration load_calibration(const std::string& path) {
   return c;
 }
 
-void save_calibration(const std::string& path, const Calibration& c) {
+void save_calibration(const std::string& path, const Calibration& c) { write_text_atomic(path, calibration_text(c)); }
+
+std::string calibration_text(const Calibration& c) {
   std::ostringstream s;
   s.precision(10);
   s << "# dem-angles calibration: reference points on the front plane (docs/angles.md)\n";
@@ -168,7 +176,7 @@ void save_calibration(const std::string& path, const Calibration& c) {
       << "\nslot_width_m = " << g.slot_width_m << "\nlower_width_m = " << g.lower_width_m
       << "\nlower_depth_m = " << g.lower_depth_m << "\nlower_drop_m = " << g.lower_drop_m << "\n";
   }
-  write_text_atomic(path, s.str());
+  return s.str();
 }
 
 }  // namespace dd::postproc

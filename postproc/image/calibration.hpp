@@ -37,5 +37,7 @@ Calibration load_calibration(const std::string& path);
 
 /// Writes a calibration TOML file (atomically).
 void save_calibration(const std::string& path, const Calibration& calibration);
+/// The TOML text save_calibration writes.
+std::string calibration_text(const Calibration& calibration);
 
 }  // namespace dd::postproc

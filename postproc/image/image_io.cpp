@@ -58,6 +58,8 @@ bool has_image_extension(const std::string& path) {
 cv::Mat load_image(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path, "cannot open image");
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "not a regular file (a device or pipe cannot be an image)");
   std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (bytes.empty()) throw InputError(path, "empty image file (0 bytes)");
   check_complete(bytes, path);
@@ -67,23 +69,24 @@ cv::Mat load_image(const std::string& path) {
 }
 
 void save_image(const std::string& path, const cv::Mat& image, int jpeg_quality) {
-  const std::string tmp = temp_path_for(path);
+  write_text_atomic(path, encode_image(path, image, jpeg_quality));
+}
+
+std::string encode_image(const std::string& path, const cv::Mat& image, int jpeg_quality) {
   std::vector<int> params;
   const std::string e = lower_ext(path);
   if (e == ".jpg" || e == ".jpeg") params = {cv::IMWRITE_JPEG_QUALITY, jpeg_quality};
   if (e == ".png") params = {cv::IMWRITE_PNG_COMPRESSION, 9};
+  // Encoded in memory, written by the checked writer: OpenCV's own file output does not report a full disk.
+  std::vector<unsigned char> buf;
   bool ok = false;
   try {
-    ok = cv::imwrite(tmp, image, params);
+    ok = !e.empty() && cv::imencode(e, image, buf, params);
   } catch (const cv::Exception&) {
     ok = false;
   }
-  if (!ok) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw IoError(path, "cannot write image");
-  }
-  commit_temp(tmp, path);
+  if (!ok) throw IoError(path, "cannot write image (cannot encode it as " + (e.empty() ? std::string("?") : e) + ")");
+  return std::string(buf.begin(), buf.end());
 }
 
 }  // namespace dd::postproc

@@ -1,9 +1,10 @@
 #include "postproc/io/atomic_write.hpp"
 
 #include <filesystem>
-#include <fstream>
 
 #include "postproc/errors.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/safe_file.hpp"
 
 namespace dd::postproc {
 
@@ -15,29 +16,27 @@ std::string temp_path_for(const std::string& path) {
 }
 
 void commit_temp(const std::string& temp, const std::string& path) {
-  std::error_code ec;
-  fs::rename(temp, path, ec);
-  if (ec) {
-    fs::remove(temp, ec);
-    throw IoError(path, "cannot write output (rename of temporary failed)");
+  try {
+    dd::io::publish(temp, path);
+  } catch (const dd::IoError& e) {
+    throw as_postproc_io_error(path, e);
   }
 }
 
 void write_text_atomic(const std::string& path, const std::string& content) {
   const std::string tmp = temp_path_for(path);
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw IoError(path, "cannot create output file");
-    out << content;
-    out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw IoError(path, "write failed");
-    }
+  try {
+    dd::io::write_bytes_checked(tmp, content, path);
+  } catch (const dd::IoError& e) {
+    throw as_postproc_io_error(path, e);
   }
   commit_temp(tmp, path);
+}
+
+IoError as_postproc_io_error(const std::string& path, const std::exception& e) {
+  std::string what = e.what();
+  if (what.rfind(path + ": ", 0) == 0) what = what.substr(path.size() + 2);
+  return IoError(path, what);
 }
 
 }  // namespace dd::postproc

@@ -1,12 +1,16 @@
 #include "postproc/io/liggghts_dump.hpp"
 
 #include <array>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "postproc/errors.hpp"
+#include "postproc/io/atomic_write.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/safe_file.hpp"
 
 namespace dd::postproc {
 
@@ -17,6 +21,7 @@ struct LineReader {
   std::string path;
   long line_no = 0;
   std::string line;
+  std::uintmax_t size = 0;  ///< of the file, bytes (0: unknown)
   bool next() {
     if (!std::getline(in, line)) return false;
     ++line_no;
@@ -84,11 +89,14 @@ Columns parse_columns(const std::string& header, LineReader& r) {
 DumpFrame read_frame(LineReader& r) {
   DumpFrame f;
   if (!r.next()) r.fail("truncated: missing timestep value");
-  f.timestep = static_cast<long>(to_double(r.line, r));
+  const double ts = to_double(r.line, r);
+  if (!(std::abs(ts) < 9e18)) r.fail("bad timestep '" + r.line + "'");
+  f.timestep = static_cast<long>(ts);
   r.expect_item("NUMBER OF ATOMS");
   if (!r.next()) r.fail("truncated: missing atom count");
   const double nd = to_double(r.line, r);
   if (nd < 0) r.fail("negative atom count");
+  if (!(nd < 9e18)) r.fail("bad atom count '" + r.line + "'");
   const std::size_t n = static_cast<std::size_t>(nd);
   r.expect_item("BOX BOUNDS");
   std::array<std::array<double, 2>, 3> box{};
@@ -101,6 +109,15 @@ DumpFrame read_frame(LineReader& r) {
   }
   r.expect_item("ATOMS");
   const Columns c = parse_columns(r.line, r);
+  // The count the header declares against the bytes left: an atom line holds at least a character and its
+  // newline. A header claiming 1e18 atoms is refused here instead of exhausting memory.
+  const auto here = r.in.tellg();
+  if (here >= 0 && r.size > 0) {
+    const std::uintmax_t left = r.size > static_cast<std::uintmax_t>(here) ? r.size - static_cast<std::uintmax_t>(here) : 0;
+    if (n > left / 2)
+      r.fail("truncated: timestep " + std::to_string(f.timestep) + " promises " + std::to_string(n) +
+             " atoms, more than the " + std::to_string(left) + " bytes left in the file can hold");
+  }
   f.particles.position_m.reserve(n);
   f.particles.radius_m.reserve(n);
   std::vector<std::string> tok(c.count);
@@ -117,12 +134,13 @@ DumpFrame read_frame(LineReader& r) {
              (r.line.rfind("ITEM:", 0) == 0 ? " (fewer atoms than NUMBER OF ATOMS)" : ""));
     Eigen::Vector3d p(to_double(tok[static_cast<std::size_t>(c.x)], r), to_double(tok[static_cast<std::size_t>(c.y)], r),
                       to_double(tok[static_cast<std::size_t>(c.z)], r));
+    if (!p.allFinite()) r.fail("position is not a finite number");
     if (c.scaled) {
       for (int d = 0; d < 3; ++d) p[d] = box[static_cast<std::size_t>(d)][0] + p[d] * (box[static_cast<std::size_t>(d)][1] - box[static_cast<std::size_t>(d)][0]);
     }
     double rad = to_double(tok[static_cast<std::size_t>(c.radius)], r);
     if (c.diameter) rad *= 0.5;
-    if (!(rad > 0.0)) r.fail("radius must be > 0");
+    if (!(rad > 0.0) || !std::isfinite(rad)) r.fail("radius must be a finite number > 0");
     f.particles.position_m.push_back(p);
     f.particles.radius_m.push_back(rad);
   }
@@ -131,8 +149,14 @@ DumpFrame read_frame(LineReader& r) {
 }
 
 LineReader open_dump(const std::string& path) {
-  LineReader r{std::ifstream(path), path, 0, {}};
+  if (std::filesystem::is_directory(path)) throw IoError(path, "cannot open dump file (a folder)");
+  if (std::filesystem::exists(path) && !std::filesystem::is_regular_file(path))
+    throw InputError(path, "not a regular file (a device or pipe cannot be a dump)");
+  LineReader r{std::ifstream(path), path, 0, {}, 0};
   if (!r.in) throw IoError(path, "cannot open dump file");
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(path, ec)) r.size = std::filesystem::file_size(path, ec);
+  if (ec) r.size = 0;
   return r;
 }
 
@@ -181,29 +205,30 @@ bool looks_like_liggghts_dump(const std::string& path) {
   return false;
 }
 
+std::string liggghts_dump_text(const Particles& p, long timestep) {
+  std::ostringstream out;
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (const auto& x : p.position_m)
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = std::min(lo[d], x[d]);
+      hi[d] = std::max(hi[d], x[d]);
+    }
+  out.precision(9);
+  out << "ITEM: TIMESTEP\n" << timestep << "\nITEM: NUMBER OF ATOMS\n" << p.size() << "\nITEM: BOX BOUNDS ff ff ff\n";
+  for (int d = 0; d < 3; ++d) out << (p.size() ? lo[d] : 0.0) << " " << (p.size() ? hi[d] : 0.0) << "\n";
+  out << "ITEM: ATOMS id type x y z radius\n";
+  for (std::size_t i = 0; i < p.size(); ++i)
+    out << i + 1 << " 1 " << p.position_m[i].x() << " " << p.position_m[i].y() << " " << p.position_m[i].z() << " "
+        << p.radius_m[i] << "\n";
+  return out.str();
+}
+
 void write_liggghts_dump(const std::string& path, const Particles& p, long timestep) {
-  const std::string part = path + ".part";
-  {
-    std::ofstream out(part);
-    if (!out) throw IoError(part, "cannot create dump file");
-    double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
-    for (const auto& x : p.position_m)
-      for (int d = 0; d < 3; ++d) {
-        lo[d] = std::min(lo[d], x[d]);
-        hi[d] = std::max(hi[d], x[d]);
-      }
-    out.precision(9);
-    out << "ITEM: TIMESTEP\n" << timestep << "\nITEM: NUMBER OF ATOMS\n" << p.size() << "\nITEM: BOX BOUNDS ff ff ff\n";
-    for (int d = 0; d < 3; ++d) out << (p.size() ? lo[d] : 0.0) << " " << (p.size() ? hi[d] : 0.0) << "\n";
-    out << "ITEM: ATOMS id type x y z radius\n";
-    for (std::size_t i = 0; i < p.size(); ++i)
-      out << i + 1 << " 1 " << p.position_m[i].x() << " " << p.position_m[i].y() << " " << p.position_m[i].z() << " "
-          << p.radius_m[i] << "\n";
-    if (!out) throw IoError(part, "write failed");
+  try {
+    dd::io::write_file_atomic(path, liggghts_dump_text(p, timestep));
+  } catch (const dd::IoError& e) {
+    throw as_postproc_io_error(path, e);
   }
-  std::error_code ec;
-  std::filesystem::rename(part, path, ec);
-  if (ec) throw IoError(path, "cannot rename " + part + ": " + ec.message());
 }
 
 }  // namespace dd::postproc

@@ -24,6 +24,8 @@ std::vector<long> list_dump_timesteps(const std::string& path);
 
 /// Writes particles as a one-frame dump with columns `id type x y z radius` (tests, examples); PATH.part + rename.
 void write_liggghts_dump(const std::string& path, const Particles& particles, long timestep);
+/// The text of that dump (for outputs published together, dd::io::OutputSet).
+std::string liggghts_dump_text(const Particles& particles, long timestep);
 
 /// True if the file's first non-empty line is "ITEM: TIMESTEP".
 bool looks_like_liggghts_dump(const std::string& path);

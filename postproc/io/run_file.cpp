@@ -2,14 +2,18 @@
 
 #include <hdf5.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <utility>
 
 #include "postproc/errors.hpp"
+#include "postproc/io/atomic_write.hpp"
 #include "solver/core/errors.hpp"
 #include "solver/io/h5.hpp"
+#include "solver/io/safe_file.hpp"
 
 namespace dd::postproc {
 
@@ -155,24 +159,45 @@ bool looks_like_hdf5(const std::string& path) {
   return in.gcount() == 8 && std::string(sig, 8) == std::string("\x89HDF\r\n\x1a\n", 8);
 }
 
-std::vector<std::pair<std::string, std::string>> list_snapshots(const std::string& path) {
-  const Handle f = open_run(path);
-  const Handle snaps = open_snapshots(f, path);
-  std::vector<std::pair<std::string, std::string>> out;
-  for (const auto& n : snapshot_names(snaps, path)) {
-    const Handle g = open_group(snaps, n, path, "/snapshots/" + n);
-    out.emplace_back(n, h5::has_attr(g, "label") ? read_string_attr(g, "label", path, n) : "");
-  }
-  return out;
+namespace {
+
+/// libhdf5 can crash on damaged metadata (a flipped bit): the read runs once in a child process first, so a damaged
+/// file gives an InputError, and --keep-going skips it, instead of a crash.
+void check_survives(const std::string& path, const std::function<void()>& read) {
+  if (!dd::io::survives_in_child(read))
+    throw InputError(path, "HDF5 file is damaged (the HDF5 library crashed reading it)");
 }
 
+RunSnapshot read_run_file_in_process(const std::string& path, const std::string& snapshot);
+std::vector<std::pair<std::string, std::string>> list_snapshots_in_process(const std::string& path);
+
+}  // namespace
+
 RunSnapshot read_run_file(const std::string& path, const std::string& snapshot) {
+  open_run(path);  // missing, not HDF5: the plain errors
+  check_survives(path, [&] { (void)read_run_file_in_process(path, snapshot); });
+  return read_run_file_in_process(path, snapshot);
+}
+
+std::vector<std::pair<std::string, std::string>> list_snapshots(const std::string& path) {
+  open_run(path);
+  check_survives(path, [&] { (void)list_snapshots_in_process(path); });
+  return list_snapshots_in_process(path);
+}
+
+namespace {
+
+RunSnapshot read_run_file_in_process(const std::string& path, const std::string& snapshot) {
   const Handle f = open_run(path);
   RunSnapshot out;
   if (!h5::exists(f, "geometry")) throw InputError(path, "missing group /geometry");
   {
     const Handle g = open_group(f, "geometry", path, "/geometry");
-    for (const auto& k : kGeometryKeys) out.geometry.*k.member = read_double_attr(g, k.key, path, "/geometry");
+    for (const auto& k : kGeometryKeys) {
+      out.geometry.*k.member = read_double_attr(g, k.key, path, "/geometry");
+      if (!std::isfinite(out.geometry.*k.member))
+        throw InputError(path, std::string("attribute /geometry ") + k.key + " is not a finite number");
+    }
   }
   const Handle snaps = open_snapshots(f, path);
   std::string chosen;
@@ -200,6 +225,13 @@ RunSnapshot read_run_file(const std::string& path, const std::string& snapshot) 
   std::vector<double> rad = read_doubles(g, "radius_m", path);
   if (rad.size() != pos.size())
     throw InputError(path, where + ": position_m and radius_m hold different particle counts");
+  for (std::size_t i = 0; i < pos.size(); ++i) {
+    if (!pos[i].allFinite())
+      throw InputError(path, where + "/position_m: particle " + std::to_string(i) + " has a position that is not a finite number");
+    if (!(rad[i] > 0) || !std::isfinite(rad[i]))
+      throw InputError(path, where + "/radius_m: particle " + std::to_string(i) + " has a radius that is not a finite number > 0");
+  }
+  if (!std::isfinite(out.time_s)) throw InputError(path, where + ": time_s is not a finite number");
   out.particles.source = path + ":" + chosen;
   out.particles.radius_m = std::move(rad);
   out.particles.position_m = std::move(pos);
@@ -211,14 +243,32 @@ RunSnapshot read_run_file(const std::string& path, const std::string& snapshot) 
   return out;
 }
 
+std::vector<std::pair<std::string, std::string>> list_snapshots_in_process(const std::string& path) {
+  const Handle f = open_run(path);
+  const Handle snaps = open_snapshots(f, path);
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& n : snapshot_names(snaps, path)) {
+    const Handle g = open_group(snaps, n, path, "/snapshots/" + n);
+    out.emplace_back(n, h5::has_attr(g, "label") ? read_string_attr(g, "label", path, n) : "");
+  }
+  return out;
+}
+
+}  // namespace
+
 void write_run_file(const std::string& path, const ApparatusGeometry& geometry,
                     const std::vector<RunFileSnapshotOut>& snapshots, double mass_loss_kg,
                     const std::string& flow_state) {
+  write_text_atomic(path, run_file_bytes(geometry, snapshots, mass_loss_kg, flow_state));
+}
+
+std::string run_file_bytes(const ApparatusGeometry& geometry, const std::vector<RunFileSnapshotOut>& snapshots,
+                           double mass_loss_kg, const std::string& flow_state) {
   quiet_hdf5();
-  const std::string part = path + ".part";
-  {
-    Handle f(H5Fcreate(part.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
-    if (f.get() < 0) throw IoError(part, "cannot create run file");
+  std::string image;
+  try {
+    // Built in memory and written by the checked writer (solver/io/safe_file.hpp).
+    Handle f = h5::create_memory_file();
     write_string_attr(f.get(), "format", "drawdown-dem-run");
     {
       Handle s(H5Screate(H5S_SCALAR));
@@ -256,10 +306,14 @@ void write_run_file(const std::string& path, const ApparatusGeometry& geometry,
     write_double_attr(sum.get(), "mass_loss_kg", mass_loss_kg);
     write_string_attr(sum.get(), "flow_state", flow_state);
     write_string_attr(sum.get(), "status", "ok");
+    sum = Handle();
+    snaps = Handle();
+    geo = Handle();
+    image = h5::file_image(f);
+  } catch (const dd::IoError& e) {
+    throw IoError("<run file>", e.what());
   }
-  std::error_code ec;
-  std::filesystem::rename(part, path, ec);
-  if (ec) throw IoError(path, "cannot rename " + part + ": " + ec.message());
+  return image;
 }
 
 }  // namespace dd::postproc

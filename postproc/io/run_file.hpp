@@ -22,7 +22,8 @@ struct RunSnapshot {
 
 /// Reads geometry and one snapshot: `snapshot` empty = the one named by /snapshots attr `final`; otherwise a
 /// snapshot group name (s003) or label (settled). Throws IoError if the file cannot be opened, InputError if the
-/// layout is wrong (names the missing object).
+/// layout is wrong (names the missing object), a position, radius or geometry value is not finite, or the file is
+/// so damaged that libhdf5 crashes on it (read in a child process first).
 RunSnapshot read_run_file(const std::string& path, const std::string& snapshot = "");
 
 /// Names and labels of the snapshots in a run file, in name order.
@@ -38,6 +39,9 @@ struct RunFileSnapshotOut {
 void write_run_file(const std::string& path, const ApparatusGeometry& geometry,
                     const std::vector<RunFileSnapshotOut>& snapshots, double mass_loss_kg,
                     const std::string& flow_state);
+/// The bytes of that file (for outputs published together, dd::io::OutputSet).
+std::string run_file_bytes(const ApparatusGeometry& geometry, const std::vector<RunFileSnapshotOut>& snapshots,
+                           double mass_loss_kg, const std::string& flow_state);
 
 /// True if the file starts with the HDF5 signature.
 bool looks_like_hdf5(const std::string& path);

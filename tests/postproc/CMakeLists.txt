@@ -11,6 +11,7 @@ add_executable(dd_postproc_tests
   batch_test.cpp
   cli_test.cpp
   frame_offset_test.cpp
+  reliability_test.cpp
   test_helpers.cpp
 )
 target_link_libraries(dd_postproc_tests PRIVATE dd_postproc dd_test_main)
