@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <limits>
 
 #include "collect.hpp"
@@ -79,10 +80,20 @@ BoundsResult run_ced_bounds(const Design& d, const BoundsOptions& o) {
   fs::create_directories(fs::path(o.dir) / "runs");
   fs::create_directories(fs::path(o.dir) / "logs");
   const std::string log_path = (fs::path(o.dir) / "bounds.csv").string();
-  const bool new_log = !fs::exists(log_path);
-  std::ofstream log(log_path, std::ios::app);
-  if (!log) throw RunError("cannot write " + log_path);
-  if (new_log) log << "run_id,friction_pp,rolling_friction,ced_j_m3,slot_width_m,status,flow_state,mass_loss_kg,cached\n";
+  // The log is opened at its first row, so a search refused before any run leaves no file; every row is flushed
+  // and checked (a full disk stops the search with an error instead of a log that silently lacks rows).
+  std::ofstream log;
+  auto log_row = [&](const std::string& text) {
+    if (!log.is_open()) {
+      const bool new_log = !fs::exists(log_path);
+      log.open(log_path, std::ios::app);
+      if (!log) throw RunError("cannot write " + log_path);
+      if (new_log)
+        log << "run_id,friction_pp,rolling_friction,ced_j_m3,slot_width_m,status,flow_state,mass_loss_kg,cached\n";
+    }
+    log << text << std::flush;
+    if (!log) throw RunError(log_path + ": write failed (disk full?)");
+  };
 
   auto flows = [&](double mu_pp, double mu_r, double ced, double slot) {
     Assignment a = fixed;
@@ -96,17 +107,19 @@ BoundsResult run_ced_bounds(const Design& d, const BoundsOptions& o) {
     }
     ManifestRow row{0, run_id_of(a), d.base_case, a};
     const std::string h5 = run_file(o.dir, row.run_id);
-    const bool cached = fs::exists(h5);
+    const bool cached = run_file_usable(h5);
     if (!cached) {
       ++res.solver_runs;
       const RowOutcome out = run_row(m, row, o.run);
-      if (out != RowOutcome::ok && out != RowOutcome::unstable)
+      if (out != RowOutcome::ok && out != RowOutcome::unstable && out != RowOutcome::skipped)
         throw RunError("bounds: run " + row.run_id + " failed (see " + log_file(o.dir, row.run_id) + ")");
     }
     const RunSummary s = read_summary(h5);
-    log << row.run_id << ',' << a.at(x_axis->key) << ',' << a.at(y_axis->key) << ',' << a.at(ced_key) << ','
-        << a.at(slot_key) << ',' << s.status << ',' << s.flow_state << ',' << s.mass_loss_kg << ',' << (cached ? 1 : 0)
-        << '\n' << std::flush;
+    std::ostringstream line;
+    line << row.run_id << ',' << a.at(x_axis->key) << ',' << a.at(y_axis->key) << ',' << a.at(ced_key) << ','
+         << a.at(slot_key) << ',' << s.status << ',' << s.flow_state << ',' << s.mass_loss_kg << ',' << (cached ? 1 : 0)
+         << '\n';
+    log_row(line.str());
     if (s.status != "ok")
       throw RunError("bounds: run " + row.run_id + " (" + h5 + ") is " + s.status + ": " + s.message);
     return s.flow_state == "flow";

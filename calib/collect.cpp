@@ -5,11 +5,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 
 #include "angles_bridge.hpp"
 #include "core/errors.hpp"
 #include "io/h5.hpp"
+#include "io/safe_file.hpp"
 #include "errors.hpp"
 #include "results_h5.hpp"
 
@@ -28,9 +30,42 @@ double leaf_value(const Assignment& a, const std::string& leaf) {
   return std::numeric_limits<double>::quiet_NaN();
 }
 
+/// libhdf5 can crash on damaged metadata: a read of a run file runs once in a child process first, so a damaged
+/// file is a RunError naming it instead of a crash of the whole collect.
+void check_survives(const std::string& path, const std::function<void()>& read) {
+  if (!dd::io::survives_in_child(read))
+    throw RunError(path + ": run file is damaged (the HDF5 library crashed reading it)");
+}
+
+RunSummary read_summary_in_process(const std::string& path);
+double read_discharge_rate_in_process(const std::string& path);
+
 }  // namespace
 
 RunSummary read_summary(const std::string& path) {
+  check_survives(path, [&] { (void)read_summary_in_process(path); });
+  return read_summary_in_process(path);
+}
+
+double read_discharge_rate(const std::string& path) {
+  check_survives(path, [&] { (void)read_discharge_rate_in_process(path); });
+  return read_discharge_rate_in_process(path);
+}
+
+bool run_file_usable(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return false;
+  try {
+    (void)read_summary(path);
+    return true;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+namespace {
+
+RunSummary read_summary_in_process(const std::string& path) {
   // The solver's own HDF5 helpers: one reader of its file format, strings in the encoding it writes.
   RunSummary s;
   try {
@@ -49,6 +84,8 @@ RunSummary read_summary(const std::string& path) {
   }
   return s;
 }
+
+}  // namespace
 
 double discharge_rate_kg_s(const std::vector<double>& t, const std::vector<double>& m, double t_open) {
   constexpr double nan = std::numeric_limits<double>::quiet_NaN();
@@ -71,7 +108,9 @@ double discharge_rate_kg_s(const std::vector<double>& t, const std::vector<doubl
   return 0.6 * total / (t80 - t20);
 }
 
-double read_discharge_rate(const std::string& path) {
+namespace {
+
+double read_discharge_rate_in_process(const std::string& path) {
   try {
     auto f = h5::open_file(path);
     if (!h5::exists(f, "loadcell") || !h5::exists(f, "metadata")) return std::numeric_limits<double>::quiet_NaN();
@@ -85,6 +124,8 @@ double read_discharge_rate(const std::string& path) {
     throw RunError(what.rfind(path, 0) == 0 ? what : path + ": " + what);
   }
 }
+
+}  // namespace
 
 std::vector<RunRecord> collect(const Manifest& m, const AngleOptions& angles) {
   std::vector<RunRecord> out;
@@ -141,8 +182,14 @@ std::vector<RunRecord> collect(const Manifest& m, const AngleOptions& angles) {
 
 std::vector<RunRecord> collect_to_csv(const Manifest& m, const AngleOptions& angles) {
   auto rows = collect(m, angles);
-  write_results_csv((fs::path(m.dir) / "results.csv").string(), rows);
-  write_results_h5((fs::path(m.dir) / "results.h5").string(), rows);
+  dd::io::OutputSet outputs;  // results.csv and results.h5 together or not at all
+  write_results_csv((fs::path(m.dir) / "results.csv").string(), rows, &outputs);
+  write_results_h5((fs::path(m.dir) / "results.h5").string(), rows, &outputs);
+  try {
+    outputs.commit();
+  } catch (const dd::IoError& e) {
+    throw RunError(e.what());
+  }
   return rows;
 }
 

@@ -15,8 +15,12 @@ struct RunSummary {
   std::string status = "ok", message, flow_state;
   double mass_loss_kg = 0;
 };
-/// Throws RunError naming the file when it cannot be read or lacks mass_loss_kg / flow_state.
+/// Throws RunError naming the file when it cannot be read or lacks mass_loss_kg / flow_state, or is so damaged that
+/// libhdf5 crashes on it (read in a child process first).
 RunSummary read_summary(const std::string& run_h5);
+/// Whether a sweep may take `run_h5` as done: a regular file whose /summary reads (read_summary). A run file that
+/// does not open (truncated, damaged, a leftover of a full disk) counts as missing and is run again.
+bool run_file_usable(const std::string& run_h5);
 
 /// Discharge rate of the upper box, kg/s: with L the mass lost from the first sample at or after `t_open_s` to the
 /// last sample, the mean rate between the times the loss crosses 0.2 L and 0.8 L (linear interpolation between

@@ -1,10 +1,13 @@
 #include "csv.hpp"
 
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 
+#include "core/errors.hpp"
 #include "errors.hpp"
+#include "io/safe_file.hpp"
 
 namespace dd::calib {
 
@@ -66,11 +69,13 @@ std::vector<std::vector<std::string>> parse(const std::string& text) {
 }  // namespace
 
 CsvTable read_csv(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "cannot open CSV file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  auto records = parse(ss.str());
+  std::string text;
+  try {
+    text = dd::io::read_input_file(path, std::uint64_t{1} << 28, "CSV file");  // not /dev/zero, not a folder
+  } catch (const std::exception& e) {
+    throw InputError(path, std::string("cannot open CSV file: ") + e.what());
+  }
+  auto records = parse(text);
   if (records.empty()) throw InputError(path, "empty CSV file (no header)");
   CsvTable t;
   t.header = records.front();
@@ -90,20 +95,24 @@ std::string csv_field(const std::string& value) {
   return out + "\"";
 }
 
-void write_csv(const std::string& path, const CsvTable& table) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw RunError("cannot write " + tmp);
-    auto line = [&](const std::vector<std::string>& r) {
-      for (size_t i = 0; i < r.size(); ++i) out << (i ? "," : "") << csv_field(r[i]);
-      out << '\n';
-    };
-    line(table.header);
-    for (const auto& r : table.rows) line(r);
-    if (!out) throw RunError("write failed: " + tmp);
+std::string csv_text(const CsvTable& table) {
+  std::ostringstream out;
+  auto line = [&](const std::vector<std::string>& r) {
+    for (size_t i = 0; i < r.size(); ++i) out << (i ? "," : "") << csv_field(r[i]);
+    out << '\n';
+  };
+  line(table.header);
+  for (const auto& r : table.rows) line(r);
+  return out.str();
+}
+
+void write_csv(const std::string& path, const CsvTable& table, dd::io::OutputSet* outputs) {
+  try {
+    if (outputs) outputs->add(path, csv_text(table), path + ".tmp");
+    else dd::io::write_file_atomic(path, csv_text(table), ".tmp");
+  } catch (const dd::IoError& e) {
+    throw RunError(e.what());
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw RunError("cannot rename " + tmp + " to " + path);
 }
 
 }  // namespace dd::calib

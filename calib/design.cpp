@@ -7,7 +7,9 @@
 #include <set>
 #include <toml++/toml.h>
 
+#include "core/errors.hpp"
 #include "errors.hpp"
+#include "io/safe_file.hpp"
 #include "sampling.hpp"
 
 namespace dd::calib {
@@ -73,7 +75,12 @@ Axis parse_axis(const toml::table& t, const std::string& file, const std::string
 Design read_design(const std::string& path) {
   toml::table root;
   try {
-    root = toml::parse_file(path);
+    // A regular file of at most 16 MiB (not /dev/zero, not a folder).
+    root = toml::parse(dd::io::read_input_file(path, std::uint64_t{1} << 24, "TOML file"), path);
+  } catch (const dd::IoError& e) {
+    throw InputError("", e.what());
+  } catch (const dd::ConfigError& e) {
+    throw InputError("", e.what());
   } catch (const toml::parse_error& e) {
     throw InputError(path, "line " + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
   }

@@ -8,7 +8,9 @@
 
 #include "design.hpp"
 #include "diagnose.hpp"
+#include "core/errors.hpp"
 #include "errors.hpp"
+#include "io/safe_file.hpp"
 
 namespace dd::calib {
 
@@ -90,7 +92,12 @@ std::map<std::string, std::string> key_values(const toml::node* n, const std::st
 DiagnoseConfig read_diagnose_config(const std::string& path) {
   toml::table root;
   try {
-    root = toml::parse_file(path);
+    // A regular file of at most 16 MiB (not /dev/zero, not a folder).
+    root = toml::parse(dd::io::read_input_file(path, std::uint64_t{1} << 24, "TOML file"), path);
+  } catch (const dd::IoError& e) {
+    throw InputError("", e.what());
+  } catch (const dd::ConfigError& e) {
+    throw InputError("", e.what());
   } catch (const toml::parse_error& e) {
     throw InputError(path, "line " + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
   }

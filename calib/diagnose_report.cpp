@@ -52,7 +52,7 @@ std::vector<double> heldout_abs(const Diagnosis& d, const std::vector<FoldResult
   return out;
 }
 
-void plot_errors(const Diagnosis& d, const std::string& base) {
+void plot_errors(const Diagnosis& d, const std::string& base, dd::io::OutputSet* outputs) {
   using namespace plot;
   const CandidateResult* c = d.best_candidate >= 0 ? &d.candidates[static_cast<size_t>(d.best_candidate)] : nullptr;
   const auto e0 = heldout_abs(d, d.base_folds);
@@ -140,7 +140,7 @@ void plot_errors(const Diagnosis& d, const std::string& base) {
       cairo_set_source_rgb(cr, 0, 0, 0);
       text(cr, names[m], x0 + w - 172, ly, 0, 0.5);
     }
-  });
+  }, outputs);
 }
 
 }  // namespace
@@ -231,7 +231,8 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
   for (size_t i = 0; i < d.data.size(); ++i)
     md << "- " << d.data[i].label() << ": " << fmt(d.surrogate_at_optimum[i], "%.4g") << " vs "
        << fmt(d.noise_mean[i], "%.4g") << " +- " << fmt(d.noise_std[i], "%.2g") << "\n";
-  write_text_atomic((fs::path(dir) / "report.md").string(), md.str());
+  dd::io::OutputSet outputs;  // report.md, report.json and the figure together or not at all
+  write_text_atomic((fs::path(dir) / "report.md").string(), md.str(), &outputs);
 
   // JSON.
   std::ostringstream js;
@@ -272,12 +273,11 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
        << ", \"gain_pct_surrogate\": " << json_num(k.gain_pct) << "}" << (c + 1 < d.candidates.size() ? "," : "") << "\n";
   }
   js << "  ]\n}\n";
-  write_text_atomic((fs::path(dir) / "report.json").string(), js.str());
+  write_text_atomic((fs::path(dir) / "report.json").string(), js.str(), &outputs);
 
   const std::string fig = (fs::path(dir) / "heldout_errors").string();
-  plot_errors(d, fig + ".part");
-  fs::rename(fig + ".part.png", fig + ".png");
-  fs::rename(fig + ".part.svg", fig + ".svg");
+  plot_errors(d, fig, &outputs);
+  commit_outputs(outputs);
 }
 
 }  // namespace dd::calib

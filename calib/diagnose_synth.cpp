@@ -124,14 +124,16 @@ SynthResult synthesize(const DiagnoseConfig& c, const std::vector<double>& openi
   }
   res.measured_file = (fs::path(out_dir) / "measured.toml").string();
   res.truth_file = (fs::path(out_dir) / "truth.toml").string();
-  write_text_atomic(res.measured_file, t.str());
+  dd::io::OutputSet outputs;  // the data and its hidden truth together or not at all
+  write_text_atomic(res.measured_file, t.str(), &outputs);
   std::ostringstream tr;
   tr << "# Hidden truth of " << res.measured_file << " (not for the pipeline)\nseed = " << seed << "\ncandidate = \""
      << res.candidate << "\"\n";
   if (hidden) tr << "key = \"" << hidden->key << "\"\nstrength = " << value_text(res.strength) << "\n";
   tr << "[truth]\n";
   for (const auto& [k, v] : c.truth) tr << "\"" << k << "\" = " << v << "\n";
-  write_text_atomic(res.truth_file, tr.str());
+  write_text_atomic(res.truth_file, tr.str(), &outputs);
+  commit_outputs(outputs);
   return res;
 }
 

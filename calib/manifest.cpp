@@ -3,8 +3,10 @@
 #include <filesystem>
 #include <set>
 
+#include "core/errors.hpp"
 #include "csv.hpp"
 #include "errors.hpp"
+#include "io/safe_file.hpp"
 
 namespace dd::calib {
 
@@ -14,8 +16,10 @@ std::string run_file(const std::string& dir, const std::string& id) { return (fs
 std::string fail_file(const std::string& dir, const std::string& id) { return (fs::path(dir) / "runs" / (id + ".failed")).string(); }
 std::string log_file(const std::string& dir, const std::string& id) { return (fs::path(dir) / "logs" / (id + ".log")).string(); }
 
-Manifest plan_rows(const std::string& base_case, const std::vector<PlannedRun>& runs, const std::string& dir,
-                   const std::string& what) {
+namespace {
+
+Manifest plan_rows_into(const std::string& base_case, const std::vector<PlannedRun>& runs, const std::string& dir,
+                        const std::string& what, dd::io::OutputSet* outputs) {
   Manifest m;
   m.dir = dir;
   std::set<std::string> keys, ids;
@@ -36,13 +40,29 @@ Manifest plan_rows(const std::string& base_case, const std::vector<PlannedRun>& 
   }
   fs::create_directories(fs::path(dir) / "runs");
   fs::create_directories(fs::path(dir) / "logs");
-  write_csv((fs::path(dir) / "manifest.csv").string(), t);
+  write_csv((fs::path(dir) / "manifest.csv").string(), t, outputs);
   return m;
 }
 
+}  // namespace
+
+Manifest plan_rows(const std::string& base_case, const std::vector<PlannedRun>& runs, const std::string& dir,
+                   const std::string& what) {
+  return plan_rows_into(base_case, runs, dir, what, nullptr);
+}
+
 Manifest plan(const Design& d, const std::string& dir) {
-  Manifest m = plan_rows(d.base_case, expand(d), dir, d.source);
-  fs::copy_file(d.source, fs::path(dir) / "design.toml", fs::copy_options::overwrite_existing);
+  dd::io::OutputSet outputs;  // manifest.csv and design.toml together or not at all
+  Manifest m = plan_rows_into(d.base_case, expand(d), dir, d.source, &outputs);
+  try {
+    const std::string design = dd::io::read_input_file(d.source, std::uint64_t{1} << 26, "design file");
+    outputs.add((fs::path(dir) / "design.toml").string(), design);
+    outputs.commit();
+  } catch (const dd::IoError& e) {
+    throw RunError(e.what());
+  } catch (const dd::ConfigError& e) {
+    throw InputError(d.source, e.what());
+  }
   return m;
 }
 
@@ -57,9 +77,10 @@ Manifest read_manifest(const std::string& dir) {
   m.keys.assign(t.header.begin() + 3, t.header.end());
   for (size_t r = 0; r < t.rows.size(); ++r) {
     ManifestRow row;
-    row.index = std::stoi(t.rows[r][0]);
-    if (row.index != static_cast<int>(r)) throw InputError(path, "line " + std::to_string(r + 2) + ": index out of order");
+    if (t.rows[r][0] != std::to_string(r))
+      throw InputError(path, "line " + std::to_string(r + 2) + ": index out of order");
     row.run_id = t.rows[r][1];
+    row.index = static_cast<int>(r);
     row.case_path = t.rows[r][2];
     for (size_t k = 0; k < m.keys.size(); ++k)
       if (!t.rows[r][k + 3].empty()) row.set[m.keys[k]] = t.rows[r][k + 3];

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 
 #include "plot_canvas.hpp"
 
@@ -56,13 +57,21 @@ std::string ced_stem(const CedResult& c) {
   return s;
 }
 
-void plot_response(const ResponseResult& rr, const CedResult& c, const Field& field, const std::string& base) {
+void plot_response(const ResponseResult& rr, const CedResult& c, const Field& field, const std::string& base,
+                   dd::io::OutputSet* outputs) {
   Frame f;
   f.field = field;
   f.top = 72;
   const Raster& r = rr.raster;
-  const auto [lo, hi] = std::minmax_element(r.v.begin(), r.v.end());
+  // The range of the finite cells (a surface that is constant, or not finite somewhere, still plots).
+  double lo_v = std::numeric_limits<double>::infinity(), hi_v = -lo_v;
+  for (double v : r.v)
+    if (std::isfinite(v)) lo_v = std::min(lo_v, v), hi_v = std::max(hi_v, v);
+  if (!(hi_v >= lo_v)) lo_v = 0, hi_v = 1;
+  const double* lo = &lo_v;
+  const double* hi = &hi_v;
   auto levels = plot::nice_ticks(*lo, *hi > *lo ? *hi : *lo + 1, 10);
+  if (levels.empty()) levels = {*lo, *lo + 1};
   const double step = levels.size() > 1 ? levels[1] - levels[0] : 1;
   if (levels.front() > *lo) levels.insert(levels.begin(), levels.front() - step);
   if (levels.back() < *hi) levels.push_back(levels.back() + step);
@@ -70,8 +79,12 @@ void plot_response(const ResponseResult& rr, const CedResult& c, const Field& fi
   const size_t n = levels.size() - 1;
   std::vector<Rgb> colour(r.v.size());
   for (size_t k = 0; k < r.v.size(); ++k) {
-    const size_t band = std::min<size_t>(n - 1, size_t(std::max(0.0, std::floor((r.v[k] - levels[0]) / step))));
-    colour[k] = plot::viridis((band + 0.5) / n);
+    if (!std::isfinite(r.v[k])) {
+      colour[k] = {0.6, 0.6, 0.6};
+      continue;
+    }
+    const double idx = std::clamp(std::floor((r.v[k] - levels[0]) / step), 0.0, static_cast<double>(n - 1));
+    colour[k] = plot::viridis((static_cast<size_t>(idx) + 0.5) / n);
   }
   const double lo_b = rr.target.mean - rr.target.half_width, hi_b = rr.target.mean + rr.target.half_width;
   char sub[160];
@@ -92,10 +105,10 @@ void plot_response(const ResponseResult& rr, const CedResult& c, const Field& fi
     plot::set_font(cr, 12.5);
     plot::text(cr, sub, f.left + 0.5 * f.plot_w(), f.top - 10, 0.5, 0.0);
     plot::colour_bar(cr, f, levels, label_of(rr.target.observable));
-  });
+  }, outputs);
 }
 
-void plot_overlap(const CedResult& c, const Field& field, const std::string& base) {
+void plot_overlap(const CedResult& c, const Field& field, const std::string& base, dd::io::OutputSet* outputs) {
   Frame f;
   f.field = field;
   f.right = 215;
@@ -152,10 +165,10 @@ void plot_overlap(const CedResult& c, const Field& field, const std::string& bas
     }
     plot::axes(cr, f, ced_text(c) + " — overlap of all bands");
     plot::legend(cr, f, legend);
-  });
+  }, outputs);
 }
 
-std::vector<std::string> plot_all(const IsoResult& r, const std::string& dir) {
+std::vector<std::string> plot_all(const IsoResult& r, const std::string& dir, dd::io::OutputSet* outputs) {
   std::filesystem::create_directories(dir);
   std::vector<std::string> out;
   for (const auto& c : r.ceds) {
@@ -164,10 +177,10 @@ std::vector<std::string> plot_all(const IsoResult& r, const std::string& dir) {
       if (!rr.has_data) continue;
       char buf[64];
       std::snprintf(buf, sizeof buf, "_%s_w%.0fmm", key_of(rr.target.observable), rr.slot_width_m * 1e3);
-      plot_response(rr, c, r.field, stem + buf);
+      plot_response(rr, c, r.field, stem + buf, outputs);
       out.push_back(stem + buf);
     }
-    plot_overlap(c, r.field, stem + "_overlap");
+    plot_overlap(c, r.field, stem + "_overlap", outputs);
     out.push_back(stem + "_overlap");
   }
   return out;

@@ -1,8 +1,12 @@
 #include "plot_canvas.hpp"
 
+#include <cairo-svg.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+
+#include "text_out.hpp"
 
 namespace dd::calib::plot {
 
@@ -23,6 +27,12 @@ Rgb viridis(double t) {
 }
 
 std::vector<double> nice_ticks(double lo, double hi, int n) {
+  // Not finite, empty or too narrow to step through in doubles (a constant observable of 1e20): a range that is.
+  if (!std::isfinite(lo) || !std::isfinite(hi)) lo = 0, hi = 1;
+  if (!(hi - lo > 1e-9 * std::max(std::abs(lo), std::abs(hi)))) {
+    const double pad = std::max(1e-12, 0.5 * std::abs(lo));
+    lo -= pad, hi += pad;
+  }
   const double raw = (hi - lo) / std::max(n, 1);
   const double mag = std::pow(10.0, std::floor(std::log10(raw)));
   double step = mag;
@@ -32,7 +42,7 @@ std::vector<double> nice_ticks(double lo, double hi, int n) {
       break;
     }
   std::vector<double> t;
-  for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + 1e-9 * step; v += step)
+  for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + 1e-9 * step && t.size() < 10000; v += step)
     t.push_back(std::abs(v) < 1e-12 * step ? 0.0 : v);
   return t;
 }
@@ -284,6 +294,40 @@ void legend(cairo_t* cr, const Frame& f, const std::vector<LegendEntry>& entries
     text(cr, e.label, bx + bw + 6, by + bh / 2, 0.0, 0.5);
     y += row;
   }
+}
+
+namespace {
+
+cairo_status_t append_bytes(void* closure, const unsigned char* data, unsigned int length) {
+  static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
+  return CAIRO_STATUS_SUCCESS;
+}
+
+}  // namespace
+
+void render(const std::string& base, const Frame& f, const std::function<void(cairo_t*)>& draw,
+            dd::io::OutputSet* outputs) {
+  std::string png_bytes, svg_bytes;
+  cairo_surface_t* png = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, int(f.width), int(f.height));
+  cairo_t* cr = cairo_create(png);
+  draw(cr);
+  cairo_destroy(cr);
+  const auto st = cairo_surface_write_to_png_stream(png, append_bytes, &png_bytes);
+  cairo_surface_destroy(png);
+  if (st != CAIRO_STATUS_SUCCESS) throw RunError("cannot write " + base + ".png: " + cairo_status_to_string(st));
+  cairo_surface_t* svg = cairo_svg_surface_create_for_stream(append_bytes, &svg_bytes, f.width, f.height);
+  cr = cairo_create(svg);
+  draw(cr);
+  cairo_destroy(cr);
+  cairo_surface_finish(svg);
+  const auto st2 = cairo_surface_status(svg);
+  cairo_surface_destroy(svg);
+  if (st2 != CAIRO_STATUS_SUCCESS) throw RunError("cannot write " + base + ".svg: " + cairo_status_to_string(st2));
+  dd::io::OutputSet local;
+  dd::io::OutputSet& set = outputs ? *outputs : local;
+  write_text_atomic(base + ".png", png_bytes, &set);
+  write_text_atomic(base + ".svg", svg_bytes, &set);
+  if (!outputs) commit_outputs(local);
 }
 
 }  // namespace dd::calib::plot

@@ -3,11 +3,17 @@
 /// ticks, Greek axis labels, raster images, hatching, line segments, a colour bar and a legend.
 #include <cairo.h>
 
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "contour.hpp"
+#include "errors.hpp"
 #include "raster.hpp"
+
+namespace dd::io {
+class OutputSet;
+}
 
 namespace dd::calib::plot {
 
@@ -56,35 +62,10 @@ struct LegendEntry {
 void legend(cairo_t* cr, const Frame& f, const std::vector<LegendEntry>& entries);
 void marker_star(cairo_t* cr, double x, double y, double r);
 
-/// Renders `draw` to base.png and base.svg.
-template <class Draw>
-void render(const std::string& base, const Frame& f, Draw draw);
-
-}  // namespace dd::calib::plot
-
-#include <cairo-svg.h>
-
-#include "errors.hpp"
-
-namespace dd::calib::plot {
-
-template <class Draw>
-void render(const std::string& base, const Frame& f, Draw draw) {
-  cairo_surface_t* png = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, int(f.width), int(f.height));
-  cairo_t* cr = cairo_create(png);
-  draw(cr);
-  cairo_destroy(cr);
-  const auto st = cairo_surface_write_to_png(png, (base + ".png").c_str());
-  cairo_surface_destroy(png);
-  if (st != CAIRO_STATUS_SUCCESS) throw RunError("cannot write " + base + ".png");
-  cairo_surface_t* svg = cairo_svg_surface_create((base + ".svg").c_str(), f.width, f.height);
-  cr = cairo_create(svg);
-  draw(cr);
-  cairo_destroy(cr);
-  cairo_surface_finish(svg);
-  const auto st2 = cairo_surface_status(svg);
-  cairo_surface_destroy(svg);
-  if (st2 != CAIRO_STATUS_SUCCESS) throw RunError("cannot write " + base + ".svg");
-}
+/// Renders `draw` to base.png and base.svg, both written whole or neither (each encoded in memory, then written
+/// by the checked writer of solver/io/safe_file.hpp). With `outputs`, both are only staged there and appear when
+/// the caller commits the set (a command's outputs together). Throws RunError naming the file.
+void render(const std::string& base, const Frame& f, const std::function<void(cairo_t*)>& draw,
+            dd::io::OutputSet* outputs = nullptr);
 
 }  // namespace dd::calib::plot

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "errors.hpp"
+#include "plot.hpp"
 #include "text_out.hpp"
 
 namespace dd::calib {
@@ -132,11 +133,20 @@ std::string report_json(const IsoResult& r) {
   return o.str();
 }
 
-void write_report(const IsoResult& r, const std::string& dir) {
+void write_report(const IsoResult& r, const std::string& dir, dd::io::OutputSet* outputs) {
   std::filesystem::create_directories(dir);
+  dd::io::OutputSet local;  // report.md and report.json together
   for (const auto& [name, text] : {std::pair{"report.md", report_markdown(r)}, std::pair{"report.json", report_json(r)}}) {
-    write_text_atomic((std::filesystem::path(dir) / name).string(), text);
+    write_text_atomic((std::filesystem::path(dir) / name).string(), text, outputs ? outputs : &local);
   }
+  if (!outputs) commit_outputs(local);
+}
+
+void write_report_and_plots(const IsoResult& r, const std::string& dir, bool plots) {
+  dd::io::OutputSet outputs;
+  write_report(r, dir, &outputs);
+  if (plots) plot_all(r, dir, &outputs);
+  commit_outputs(outputs);
 }
 
 }  // namespace dd::calib

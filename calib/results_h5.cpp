@@ -6,7 +6,10 @@
 #include <filesystem>
 #include <functional>
 
+#include "core/errors.hpp"
 #include "errors.hpp"
+#include "io/h5.hpp"
+#include "io/safe_file.hpp"
 
 namespace dd::calib {
 
@@ -56,12 +59,12 @@ void write_attr(hid_t f, const char* name, const std::string& v) {
 
 }  // namespace
 
-void write_results_h5(const std::string& path, const std::vector<RunRecord>& rows) {
-  const std::string part = path + ".part";
-  {
-    H5Closer f{H5Fcreate(part.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose};
-    if (f.id < 0) throw RunError(path + ": cannot create");
-    try {
+void write_results_h5(const std::string& path, const std::vector<RunRecord>& rows, dd::io::OutputSet* outputs) {
+  std::string image;
+  try {
+    dd::h5::Handle file = dd::h5::create_memory_file();
+    H5Closer f{file.get(), [](hid_t) -> herr_t { return 0; }};  // closed by `file`
+    {
       std::vector<std::string> cols = results_columns();
       cols.push_back("angle_flags");
       cols.push_back("flow_rate_kg_s");
@@ -101,14 +104,14 @@ void write_results_h5(const std::string& path, const std::vector<RunRecord>& row
       text("message", [](const RunRecord& r) { return r.message; });
       text("angle_flags", [](const RunRecord& r) { return r.angle_flags; });
       number("flow_rate_kg_s", &RunRecord::flow_rate_kg_s);
-    } catch (...) {
-      std::remove(part.c_str());
-      throw;
     }
+    image = dd::h5::file_image(file);
+    file.close();
+    if (outputs) outputs->add(path, image);
+    else dd::io::write_file_atomic(path, image);
+  } catch (const dd::IoError& e) {
+    throw RunError(path + ": " + e.what());
   }
-  std::error_code ec;
-  std::filesystem::rename(part, path, ec);
-  if (ec) throw RunError(path + ": cannot rename from " + part + ": " + ec.message());
 }
 
 }  // namespace dd::calib

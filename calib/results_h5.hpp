@@ -8,9 +8,15 @@
 
 #include "results_table.hpp"
 
+namespace dd::io {
+class OutputSet;
+}
+
 namespace dd::calib {
 
-/// Writes `path` (via path.part, renamed when complete). Throws RunError naming the file on failure.
-void write_results_h5(const std::string& path, const std::vector<RunRecord>& rows);
+/// Writes `path` (built in memory, written via path.part with every write checked, renamed when complete); with
+/// `outputs`, only stages it there. Throws RunError naming the file on failure.
+void write_results_h5(const std::string& path, const std::vector<RunRecord>& rows,
+                      dd::io::OutputSet* outputs = nullptr);
 
 }  // namespace dd::calib

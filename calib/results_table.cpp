@@ -41,6 +41,8 @@ double to_double(const std::string& s, const std::string& file, size_t line, con
   const double v = std::strtod(s.c_str(), &end);
   if (end == s.c_str() || *end != '\0')
     throw InputError(file, "line " + std::to_string(line) + ", column " + col + ": '" + s + "' is not a number");
+  if (std::isinf(v))  // no observable or parameter is infinite: a broken run or table, refused before any fit
+    throw InputError(file, "line " + std::to_string(line) + ", column " + col + ": '" + s + "' is not a finite number");
   return v;
 }
 
@@ -94,7 +96,7 @@ std::vector<RunRecord> read_results_csv(const std::string& path) {
   return out;
 }
 
-void write_results_csv(const std::string& path, const std::vector<RunRecord>& rows) {
+void write_results_csv(const std::string& path, const std::vector<RunRecord>& rows, dd::io::OutputSet* outputs) {
   CsvTable t;
   t.header = results_columns();
   t.header.push_back("angle_flags");
@@ -106,7 +108,7 @@ void write_results_csv(const std::string& path, const std::vector<RunRecord>& ro
                       fmt(r.aor_right_deg), r.arching ? "arching" : "flow", r.message, r.angle_flags,
                       fmt(r.flow_rate_kg_s)});
   }
-  write_csv(path, t);
+  write_csv(path, t, outputs);
 }
 
 double mean_of_sides(double left, double right) {

@@ -5,6 +5,10 @@
 #include <string>
 #include <vector>
 
+namespace dd::io {
+class OutputSet;
+}
+
 namespace dd::calib {
 
 enum class RunStatus { ok, unstable, failed };
@@ -39,7 +43,9 @@ const std::vector<std::string>& results_columns();
 /// Reads a results CSV; throws InputError naming the file, line and column of a bad value or missing column.
 /// Numeric fields may be empty or "nan" (read as NaN).
 std::vector<RunRecord> read_results_csv(const std::string& path);
-void write_results_csv(const std::string& path, const std::vector<RunRecord>& rows);
+/// Writes the table (checked, atomically); with `outputs`, only stages it there.
+void write_results_csv(const std::string& path, const std::vector<RunRecord>& rows,
+                       dd::io::OutputSet* outputs = nullptr);
 
 /// Mean of left and right, ignoring a NaN side; NaN when both are NaN.
 double mean_of_sides(double left, double right);

@@ -21,14 +21,20 @@ enum class RowOutcome { ok, unstable, config_error, failed, skipped };
 
 struct SweepSummary {
   int total = 0, skipped = 0, ok = 0, unstable = 0, failed = 0, remaining = 0;
+  int busy = 0;  ///< rows another runner was running (their lock was held), left to it
 };
 
 /// Default solver: "dem-run" in the folder of the running executable.
 std::string default_solver_path();
 
-/// Runs one manifest row now (deletes a stale .part first; writes DIR/runs/<id>.failed on failure).
+/// Runs one manifest row now (deletes a stale .part first; writes DIR/runs/<id>.failed on failure). Returns
+/// skipped when another runner holds the row's lock (DIR/locks/<id>.lock) or its run file is already usable.
+/// SIGINT, SIGTERM or SIGHUP while it runs: the run is ended too (SIGTERM to its process group) and RunError thrown.
 RowOutcome run_row(const Manifest& m, const ManifestRow& row, const RunOptions& o);
-/// Runs every row whose DIR/runs/<id>.h5 does not exist yet, `procs` at a time.
+/// Runs every row without a usable run file (run_file_usable: one that does not open counts as missing), `procs`
+/// at a time. Each run holds its row's lock (flock on DIR/locks/<id>.lock), so two runners on one sweep never run
+/// a row twice at once: a locked row is left to the other runner (SweepSummary::busy). Each child leads its own
+/// process group and dies with this process; a stop signal ends the runs in progress and throws RunError.
 SweepSummary run_sweep(const Manifest& m, const RunOptions& o);
 
 }  // namespace dd::calib

@@ -2,12 +2,12 @@
 /// Text output shared by the reports of dem-iso and dem-diagnose: JSON numbers and strings, and files written
 /// whole or not at all (a .part file renamed into place), so a stopped run leaves no half report.
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <string>
 
+#include "core/errors.hpp"
 #include "errors.hpp"
+#include "io/safe_file.hpp"
 
 namespace dd::calib {
 
@@ -34,17 +34,25 @@ inline std::string json_quote(const std::string& s) {
   return o + "\"";
 }
 
-/// Writes `text` to path.part and renames it to `path`. Throws RunError naming the file.
-inline void write_text_atomic(const std::string& path, const std::string& text) {
-  const std::string part = path + ".part";
-  {
-    std::ofstream f(part, std::ios::binary);
-    f << text;
-    if (!f) throw RunError("cannot write " + part);
+/// Writes `text` to path.part (every write, the fsync and the close checked) and renames it to `path`; with
+/// `outputs`, only stages it there (published when the caller commits the set). Throws RunError naming the file;
+/// a failed write leaves neither `path` nor the .part file.
+inline void write_text_atomic(const std::string& path, const std::string& text, dd::io::OutputSet* outputs = nullptr) {
+  try {
+    if (outputs) outputs->add(path, text);
+    else dd::io::write_file_atomic(path, text);
+  } catch (const dd::IoError& e) {
+    throw RunError(e.what());
   }
-  std::error_code ec;
-  std::filesystem::rename(part, path, ec);
-  if (ec) throw RunError("cannot rename " + part + " to " + path + ": " + ec.message());
+}
+
+/// Publishes a command's staged outputs together (dd::io::OutputSet::commit); RunError on failure.
+inline void commit_outputs(dd::io::OutputSet& outputs) {
+  try {
+    outputs.commit();
+  } catch (const dd::IoError& e) {
+    throw RunError(e.what());
+  }
 }
 
 }  // namespace dd::calib

@@ -39,8 +39,7 @@ int run(const Options& o) {
     io.field = Field{o.field[0], o.field[1], o.field[2], o.field[3]};
   }
   const IsoResult r = analyse(runs, m, io);
-  write_report(r, o.out);
-  if (!o.no_plots) plot_all(r, o.out);
+  write_report_and_plots(r, o.out, !o.no_plots);
   for (const auto& c : r.ceds)
     std::printf("CED %g J/m3: overlap %s (%d parts, %.3g %% of field), best mu_pp=%.3f mu_r=%.3f rms=%.3g %%, "
                 "masked %zu/%zu\n",

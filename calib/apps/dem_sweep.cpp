@@ -100,15 +100,16 @@ int main(int argc, char** argv) {
       const SweepSummary s = run_sweep(read_manifest(o.dir), run_options(o));
       std::printf("%d/%d runs have a run file; this session: %d ok, %d unstable, %d failed; %d not started\n",
                   s.skipped + s.ok + s.unstable, s.total, s.ok, s.unstable, s.failed, s.remaining);
+      if (s.busy) std::printf("%d runs left to another runner (their rows were locked)\n", s.busy);
       return s.failed ? 1 : 0;
     } else if (*one_cmd) {
       const Manifest m = read_manifest(o.dir);
       if (o.index < 0 || o.index >= static_cast<int>(m.rows.size()))
         throw InputError(o.dir, "--index " + std::to_string(o.index) + " outside 0.." + std::to_string(m.rows.size() - 1));
       const auto& row = m.rows[o.index];
-      if (std::filesystem::exists(run_file(m.dir, row.run_id))) return 0;
+      if (run_file_usable(run_file(m.dir, row.run_id))) return 0;
       const RowOutcome out = run_row(m, row, run_options(o));
-      return out == RowOutcome::ok || out == RowOutcome::unstable ? 0 : 1;
+      return out == RowOutcome::ok || out == RowOutcome::unstable || out == RowOutcome::skipped ? 0 : 1;
     } else if (*slurm_cmd) {
       SlurmOptions so;
       so.sweep_exe = exe_path();

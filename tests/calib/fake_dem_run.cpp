@@ -6,7 +6,12 @@
 // $FAKE_DEM_FAIL_MU_R=x: exit 1 without a file when mu_r >= x.
 // $FAKE_DEM_CED_SCALE=S (J/m^3): mass_loss_kg is multiplied by max(0, 1 - CED / S), CED from the key ending in
 //   ced_j_m3 (for dem-sweep bounds); unset: no CED dependence.
+// $FAKE_DEM_PIDFILE=F: append this process's pid to F first. $FAKE_DEM_SLEEP_S=s: sleep s seconds before writing
+//   (the dem-sweep stop and lock tests); a SIGTERM meanwhile ends it with exit 5, as dem-run's checkpoint-and-stop.
 #include <hdf5.h>
+#include <unistd.h>
+
+#include <csignal>
 
 #include <algorithm>
 #include <cstdio>
@@ -63,6 +68,11 @@ int main(int argc, char** argv) {
     }
   }
   if (argc < 2 || out.empty()) return 2;
+  if (const char* pf = std::getenv("FAKE_DEM_PIDFILE")) std::ofstream(pf, std::ios::app) << getpid() << "\n";
+  if (const double sleep_s = env_or("FAKE_DEM_SLEEP_S", 0); sleep_s > 0) {
+    std::signal(SIGTERM, [](int) { _exit(5); });
+    usleep(static_cast<useconds_t>(sleep_s * 1e6));
+  }
   int calls = 1;
   if (const char* log = std::getenv("FAKE_DEM_LOG")) {
     {
