@@ -60,7 +60,7 @@ void targets_table(const CalibrationState& s, std::ostringstream& o) {
 void emulator_table(const CalibrationState& s, std::ostringstream& o) {
   const EmulatorSet& last = s.sets.back();
   o << "## Emulators (after wave " << last.wave << ")\n\nKernel " << to_string(s.folder.config.kernel)
-    << ", constant mean (GLS), hyperparameters by maximum marginal likelihood; lengths in unit-cube units "
+    << ", " << to_string(s.folder.config.mean) << " mean (GLS), hyperparameters by maximum marginal likelihood; lengths in unit-cube units "
        "(parameter order as below). LOO: leave-one-out predictions; coverage = share of |z| <= 2 (nominal 95 %).\n\n"
     << "| target | runs | lengths | signal sd | nugget sd | LOO RMS | LOO coverage | max abs z |\n"
     << "|---|---|---|---|---|---|---|---|\n";

@@ -68,7 +68,7 @@ struct Reader {
     if (!n) return def;
     const double v = number(*n, ctx + key);
     if (!(v >= lo && v <= hi))
-      fail(n, ctx + key + " = " + value_text(v) + " outside [" + text(lo) + ", " + text(hi) + "]");
+      fail(n, ctx + key + " = " + text(v) + " outside [" + text(lo) + ", " + text(hi) + "]");
     return v;
   }
 
@@ -248,8 +248,9 @@ void parse_model(const Reader& r, const toml::table& root, CalibrationConfig& c)
   c.stop_volume_change = r.number_in(st, "volume_change", c.stop_volume_change, 0, 1, "stop.");
   c.stop_variance_ratio = r.number_in(st, "emulator_variance_ratio", c.stop_variance_ratio, 0, 100, "stop.");
   const toml::table& em = r.table_or_empty(root, "emulator");
-  r.check_keys(em, {"kernel", "restarts"}, "emulator");
+  r.check_keys(em, {"kernel", "mean", "restarts"}, "emulator");
   c.kernel = parse_gp_kernel(r.string_of(em, "kernel", "matern52", {"matern52", "sqexp"}, "emulator."));
+  c.mean = parse_gp_mean(r.string_of(em, "mean", "linear", {"constant", "linear"}, "emulator."));
   c.restarts = r.int_in(em, "restarts", c.restarts, 1, 100, "emulator.");
   const toml::table& sa = r.table_or_empty(root, "sampling");
   r.check_keys(sa, {"candidates", "max_batches", "posterior_samples", "credible"}, "sampling");

@@ -58,6 +58,7 @@ struct CalibrationConfig {
   int budget_runs = 150;
   double stop_volume_change = 0.1, stop_variance_ratio = 0.1;
   GpKernel kernel = GpKernel::matern52;
+  GpMean mean = GpMean::linear;
   int restarts = 6;
   int candidates = 20000, max_batches = 10, posterior_samples = 2000;
   double credible = 0.9;  ///< mass of the credible region

@@ -18,6 +18,14 @@ GpKernel parse_gp_kernel(const std::string& s) {
 
 const char* to_string(GpKernel k) { return k == GpKernel::sqexp ? "sqexp" : "matern52"; }
 
+GpMean parse_gp_mean(const std::string& s) {
+  if (s == "constant") return GpMean::constant;
+  if (s == "linear") return GpMean::linear;
+  throw InputError("", "mean '" + s + "' is not constant|linear");
+}
+
+const char* to_string(GpMean m) { return m == GpMean::linear ? "linear" : "constant"; }
+
 namespace {
 
 constexpr double kSqrt5 = 2.23606797749979;
@@ -56,6 +64,23 @@ Eigen::MatrixXd kernel_matrix(GpKernel k, const GpHyper& h, const Eigen::MatrixX
   return K;
 }
 
+Eigen::MatrixXd basis_of(GpMean m, const Eigen::MatrixXd& U) {
+  Eigen::MatrixXd H(U.rows(), m == GpMean::linear ? U.cols() + 1 : 1);
+  H.col(0).setOnes();
+  if (m == GpMean::linear) H.rightCols(U.cols()) = U;
+  return H;
+}
+
+/// GLS fit of the mean: beta = (H^T K^-1 H)^-1 H^T K^-1 y. Returns false when H^T K^-1 H is singular.
+bool gls(const Eigen::LLT<Eigen::MatrixXd>& llt, const Eigen::MatrixXd& H, const Eigen::VectorXd& y,
+         Eigen::MatrixXd& kinv_h, Eigen::LLT<Eigen::MatrixXd>& hkh, Eigen::VectorXd& beta) {
+  kinv_h = llt.solve(H);
+  hkh.compute(H.transpose() * kinv_h);
+  if (hkh.info() != Eigen::Success) return false;
+  beta = hkh.solve(kinv_h.transpose() * y);
+  return true;
+}
+
 void check_data(const Eigen::MatrixXd& X, const Eigen::VectorXd& y) {
   if (X.rows() != y.size()) throw InputError("", "GP: inputs and values differ in count");
   if (y.size() < 2) throw InputError("", "GP: needs at least 2 observations");
@@ -80,21 +105,22 @@ void Gp::factorise() {
     if (jitter > 1e-2 * h_.signal_var) throw RunError("GP: kernel matrix not positive definite");
     K.diagonal().array() += jitter;
   }
-  const Eigen::VectorXd one = Eigen::VectorXd::Ones(n);
-  kinv_one_ = llt_.solve(one);
-  one_kinv_one_ = one.dot(kinv_one_);
-  beta_ = kinv_one_.dot(y_) / one_kinv_one_;  // GLS estimate of the constant mean
-  const Eigen::VectorXd r = y_.array() - beta_;
+  const Eigen::MatrixXd H = basis(X_);
+  if (!gls(llt_, H, y_, kinv_h_, hkh_, beta_)) throw InputError("", "GP: the runs do not determine the mean's trend");
+  const Eigen::VectorXd r = y_ - H * beta_;
   alpha_ = llt_.solve(r);
   const double logdet = 2 * llt_.matrixLLT().diagonal().array().log().sum();
   nll_ = 0.5 * r.dot(alpha_) + 0.5 * logdet + 0.5 * n * std::log(2 * M_PI);
 }
 
-Gp Gp::fit_fixed(const Eigen::MatrixXd& X, const Eigen::VectorXd& y, GpKernel kernel, const GpHyper& h) {
+Eigen::MatrixXd Gp::basis(const Eigen::MatrixXd& U) const { return basis_of(mean_, U); }
+
+Gp Gp::fit_fixed(const Eigen::MatrixXd& X, const Eigen::VectorXd& y, GpKernel kernel, const GpHyper& h, GpMean mean) {
   check_data(X, y);
   if (int(h.length.size()) != X.cols()) throw InputError("", "GP: one length scale per input needed");
   Gp gp;
   gp.kernel_ = kernel;
+  gp.mean_ = mean;
   gp.h_ = h;
   gp.X_ = X;
   gp.y_ = y;
@@ -109,6 +135,7 @@ struct MlProblem {
   const Eigen::MatrixXd* X;
   const Eigen::VectorXd* y;
   GpKernel kernel;
+  Eigen::MatrixXd H;  ///< regression basis at the inputs
   std::optional<double> fixed_nugget;
   double nugget_floor;
   double best = std::numeric_limits<double>::infinity();
@@ -120,6 +147,8 @@ struct MlProblem {
     for (int j = 0; j < d; ++j) h.length.push_back(std::exp(p[j]));
     h.signal_var = std::exp(p[d]);
     h.nugget_var = fixed_nugget ? std::max(*fixed_nugget, nugget_floor) : std::exp(p[d + 1]);
+    // Replicates are repeated rows of X: a nugget below 1e-8 of the signal variance leaves K singular in doubles.
+    h.nugget_var = std::max(h.nugget_var, 1e-8 * h.signal_var);
     return h;
   }
 
@@ -132,10 +161,14 @@ struct MlProblem {
       std::fill(grad.begin(), grad.end(), 0.0);
       return 1e100;  // outside the usable region: L-BFGS backtracks
     }
-    const Eigen::VectorXd one = Eigen::VectorXd::Ones(n);
-    const Eigen::VectorXd kone = llt.solve(one);
-    const double beta = kone.dot(*y) / one.dot(kone);
-    const Eigen::VectorXd r = y->array() - beta;
+    Eigen::MatrixXd kinv_h;
+    Eigen::LLT<Eigen::MatrixXd> hkh;
+    Eigen::VectorXd beta;
+    if (!gls(llt, H, *y, kinv_h, hkh, beta)) {
+      std::fill(grad.begin(), grad.end(), 0.0);
+      return 1e100;
+    }
+    const Eigen::VectorXd r = *y - H * beta;
     const Eigen::VectorXd a = llt.solve(r);
     const double nll = 0.5 * r.dot(a) + llt.matrixLLT().diagonal().array().log().sum() + 0.5 * n * std::log(2 * M_PI);
     if (!grad.empty()) {
@@ -176,10 +209,13 @@ Gp Gp::fit_ml(const Eigen::MatrixXd& X, const Eigen::VectorXd& y, const GpFitOpt
   const double mean = y.mean();
   double var_y = (y.array() - mean).square().sum() / double(y.size());
   if (!(var_y > 0)) var_y = std::max(1e-12, 1e-6 * mean * mean);  // constant data: any small scale
+  var_y = std::max(var_y, o.signal_var_min);
   MlProblem prob;
   prob.X = &X;
   prob.y = &y;
   prob.kernel = o.kernel;
+  prob.H = basis_of(o.mean, X);
+  if (prob.H.cols() >= X.rows()) throw InputError("", "GP: a linear mean needs more runs than inputs + 1");
   prob.fixed_nugget = o.nugget_var;
   prob.nugget_floor = o.nugget_floor_rel * var_y;
   const int np = d + 1 + (o.nugget_var ? 0 : 1);
@@ -220,7 +256,7 @@ Gp Gp::fit_ml(const Eigen::MatrixXd& X, const Eigen::VectorXd& y, const GpFitOpt
     }
   }
   if (prob.best_p.empty()) throw RunError("GP: no usable hyperparameters (kernel matrix never positive definite)");
-  return fit_fixed(X, y, o.kernel, prob.hyper(prob.best_p));
+  return fit_fixed(X, y, o.kernel, prob.hyper(prob.best_p), o.mean);
 }
 
 GpPrediction Gp::predict(const Eigen::VectorXd& u) const {
@@ -239,19 +275,22 @@ void Gp::predict_many(const Eigen::MatrixXd& U, Eigen::VectorXd& mean, Eigen::Ve
       correlation(kernel_, scaled_r2(h_, &X_(i, 0), &U(q, 0), d, int(X_.outerStride()), int(U.outerStride())), rho, g);
       Ks(i, q) = h_.signal_var * rho;
     }
-  mean = (Ks.transpose() * alpha_).array() + beta_;
-  // var = s_f^2 - k^T K^-1 k + (1 - 1^T K^-1 k)^2 / (1^T K^-1 1): the last term is the GLS mean's uncertainty.
+  const Eigen::MatrixXd Hs = basis(U);
+  mean = Hs * beta_ + Ks.transpose() * alpha_;
+  // var = s_f^2 - k^T K^-1 k + R^T (H^T K^-1 H)^-1 R, R = h - H^T K^-1 k: the last term is the GLS mean's uncertainty.
   const Eigen::MatrixXd V = llt_.matrixL().solve(Ks);
-  const Eigen::VectorXd u1 = Eigen::VectorXd::Ones(m) - Ks.transpose() * kinv_one_;
-  var = (h_.signal_var - V.colwise().squaredNorm().transpose().array() + u1.array().square() / one_kinv_one_)
+  const Eigen::MatrixXd R = Hs.transpose() - kinv_h_.transpose() * Ks;
+  const Eigen::MatrixXd AR = hkh_.solve(R);
+  var = (h_.signal_var - V.colwise().squaredNorm().transpose().array() +
+         (R.array() * AR.array()).colwise().sum().transpose())
             .max(0.0);
 }
 
 GpLoo Gp::loo() const {
   const int n = int(y_.size());
-  // Top-left block of the inverse of the bordered system [[K, 1], [1^T, 0]]: LOO with the mean re-estimated.
+  // Top-left block of the inverse of the bordered system [[K, H], [H^T, 0]]: LOO with the mean re-estimated.
   const Eigen::MatrixXd Kinv = llt_.solve(Eigen::MatrixXd::Identity(n, n));
-  const Eigen::MatrixXd P = Kinv - kinv_one_ * kinv_one_.transpose() / one_kinv_one_;
+  const Eigen::MatrixXd P = Kinv - kinv_h_ * hkh_.solve(kinv_h_.transpose());
   GpLoo r;
   for (int i = 0; i < n; ++i) {
     const double pii = P(i, i);

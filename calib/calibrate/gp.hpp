@@ -1,6 +1,7 @@
 #pragma once
 /// Gaussian-process emulator (Rasmussen & Williams 2006, "Gaussian Processes for Machine Learning", MIT Press):
-/// a constant mean estimated by generalised least squares (universal kriging), an ARD stationary kernel
+/// a regression mean (constant, or linear in the inputs) estimated by generalised least squares with its
+/// uncertainty in the predictive variance (universal kriging, R&W section 2.7), an ARD stationary kernel
 /// (Matern 5/2 or squared exponential) over the unit cube, and a nugget: the variance of one observation about
 /// the latent response (the seed scatter of the DEM runs). Hyperparameters by maximum marginal likelihood
 /// (NLopt L-BFGS with the analytic gradient, seeded restarts). Leave-one-out by the closed form of the bordered
@@ -15,6 +16,11 @@
 namespace dd::calib {
 
 enum class GpKernel { matern52, sqexp };
+/// Regression basis of the mean: 1, or (1, u_1, ..., u_d). A linear trend leaves the GP only the residual, which
+/// keeps its variance honest far from the runs when the response is close to a plane (mass loss against friction).
+enum class GpMean { constant, linear };
+GpMean parse_gp_mean(const std::string& s);  ///< "constant" | "linear"; throws InputError
+const char* to_string(GpMean m);
 GpKernel parse_gp_kernel(const std::string& s);  ///< "matern52" | "sqexp"; throws InputError
 const char* to_string(GpKernel k);
 
@@ -26,6 +32,7 @@ struct GpHyper {
 
 struct GpFitOptions {
   GpKernel kernel = GpKernel::matern52;
+  GpMean mean = GpMean::linear;
   /// Known observation variance (pooled seed scatter of replicate runs); unset: estimated with the others.
   std::optional<double> nugget_var;
   /// Smallest nugget as a fraction of var(y): keeps K well conditioned for deterministic or duplicated data.
@@ -55,7 +62,8 @@ class Gp {
   Gp() = default;  ///< empty until fitted
   /// X: n x d inputs in [0,1]^d (one row per observation; repeated rows allowed), y: n values.
   /// Throws InputError for n < 2, mismatched sizes, or non-finite values.
-  static Gp fit_fixed(const Eigen::MatrixXd& X, const Eigen::VectorXd& y, GpKernel kernel, const GpHyper& h);
+  static Gp fit_fixed(const Eigen::MatrixXd& X, const Eigen::VectorXd& y, GpKernel kernel, const GpHyper& h,
+                      GpMean mean = GpMean::constant);
   static Gp fit_ml(const Eigen::MatrixXd& X, const Eigen::VectorXd& y, const GpFitOptions& o);
 
   GpPrediction predict(const Eigen::VectorXd& u) const;
@@ -65,20 +73,25 @@ class Gp {
 
   const GpHyper& hyper() const { return h_; }
   GpKernel kernel() const { return kernel_; }
-  double mean_constant() const { return beta_; }
+  GpMean mean_basis() const { return mean_; }
+  double mean_constant() const { return beta_[0]; }
+  const Eigen::VectorXd& mean_coefficients() const { return beta_; }  ///< GLS estimate, basis order
   double neg_log_likelihood() const { return nll_; }
   int size() const { return int(y_.size()); }
   int dim() const { return int(X_.cols()); }
 
  private:
   void factorise();  ///< K, its Cholesky factor, beta, alpha, nll from X_, y_, h_
+  Eigen::MatrixXd basis(const Eigen::MatrixXd& U) const;  ///< rows of regression functions at the rows of U
 
   GpKernel kernel_ = GpKernel::matern52;
+  GpMean mean_ = GpMean::constant;
   GpHyper h_;
   Eigen::MatrixXd X_;
-  Eigen::VectorXd y_, alpha_, kinv_one_;
-  Eigen::LLT<Eigen::MatrixXd> llt_;
-  double beta_ = 0, one_kinv_one_ = 1, nll_ = 0;
+  Eigen::VectorXd y_, alpha_, beta_;
+  Eigen::MatrixXd kinv_h_;                  ///< K^-1 H
+  Eigen::LLT<Eigen::MatrixXd> llt_, hkh_;  ///< of K and of H^T K^-1 H
+  double nll_ = 0;
 };
 
 /// Kernel value k(a, b) = signal_var * rho(r), r^2 = sum ((a_j - b_j) / length_j)^2.

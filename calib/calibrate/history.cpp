@@ -107,6 +107,7 @@ Emulator fit_one(const EmTarget& t, const std::vector<RunPoint>& runs, const Cal
   pooled_seed_variance(runs, t, e.var_seed, e.seed_dof);
   GpFitOptions o;
   o.kernel = c.kernel;
+  o.mean = c.mean == GpMean::linear && e.n_train > c.dim() + 2 ? GpMean::linear : GpMean::constant;
   o.restarts = c.restarts;
   o.seed = c.seed ^ fnv1a64(t.name());
   // An arching indicator is a probability: keep its prior sd at least 0.2, so all-equal data (nothing arched yet)
