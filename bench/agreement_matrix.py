@@ -84,11 +84,11 @@ def summary(path):
         by.setdefault(r["point"], {}).setdefault(r["variant"], []).append(r)
     print("Per point and solver: n runs; states flow/partial/arch; P(arch) = (partial + arch)/n with its Wilson 95 %")
     print("interval; retained mass in the upper box at the end, kg, over all runs and over the flowing runs; the mean")
-    print("discharge rate 0.05-0.55 s after opening over the flowing runs, kg/s; diff = ours - LIGGGHTS over the")
-    print("flowing runs with its standard error (Welch), * where |diff| > 2 s.e.")
-    print("%-14s %-16s %2s %-7s %-17s %-15s %-15s %-19s %-15s %-19s %s" % (
-        "point", "variant", "n", "f/p/a", "P(arch) [95 %]", "retained all", "retained flow", "diff +- se kg",
-        "rate flow", "diff +- se kg/s", "cpu s"))
+    print("discharge rate 0.05-0.55 s after opening over the flowing runs, kg/s; diff = ours - LIGGGHTS (over all")
+    print("runs, or over the flowing runs) with its standard error (Welch), * where |diff| > 2 s.e.")
+    print("%-14s %-16s %2s %-7s %-17s %-15s %-19s %-15s %-19s %-15s %-19s %s" % (
+        "point", "variant", "n", "f/p/a", "P(arch) [95 %]", "retained all", "diff all +- se", "retained flow",
+        "diff +- se kg", "rate flow", "diff +- se kg/s", "cpu s"))
 
     def diff(fl, ref):
         if len(ref) < 2 or len(fl) < 2:
@@ -110,15 +110,17 @@ def summary(path):
             k = cnt["partial"] + cnt["arch"]
             lo, hi = wilson(k, n)
             ma, sa = mean_sd([float(r["retained_kg"]) for r in rs])
+            da = diff([float(r["retained_kg"]) for r in rs],
+                      [float(r["retained_kg"]) for r in ref]) if v != "liggghts" else "-"
             mf, sf = mean_sd(flow_of(rs, "retained_kg"))
             mq, sq = mean_sd(flow_of(rs, "rate_flow_kg_s"))
             dm = diff(flow_of(rs, "retained_kg"), flow_of(ref, "retained_kg")) if v != "liggghts" else "-"
             dq = diff(flow_of(rs, "rate_flow_kg_s"), flow_of(ref, "rate_flow_kg_s")) if v != "liggghts" else "-"
             cpus = [float(r["cpu_s"]) for r in rs if r.get("cpu_s", "-") != "-"]
             wall = statistics.median(cpus) if cpus else float("nan")
-            print("%-14s %-16s %2d %d/%d/%-3d %.2f [%.2f,%.2f] %.3f+-%-9.3f %.3f+-%-9.3f %-19s %.3f+-%-9.3f %-19s %.0f" % (
-                point, v, n, cnt["flow"], cnt["partial"], cnt["arch"], k / n, lo, hi, ma, sa, mf, sf, dm, mq, sq, dq,
-                wall))
+            print("%-14s %-16s %2d %d/%d/%-3d %.2f [%.2f,%.2f] %.3f+-%-9.3f %-19s %.3f+-%-9.3f %-19s %.3f+-%-9.3f %-19s %.0f"
+                  % (point, v, n, cnt["flow"], cnt["partial"], cnt["arch"], k / n, lo, hi, ma, sa, da, mf, sf, dm, mq,
+                     sq, dq, wall))
         print()
     cpu = [float(r["cpu_s"]) for r in rows if r.get("cpu_s", "-") != "-"]
     print("runs %d; CPU time of the %d runs that recorded it: %.2f core-hours (1 thread / 1 rank each); the last"
