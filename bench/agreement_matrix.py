@@ -127,6 +127,40 @@ def summary(path):
           " column is the median CPU s per run" % (len(rows), len(cpu), sum(cpu) / 3600))
 
 
+def markdown(path):
+    """The per-point table of docs/liggghts.md: retained mass over all runs, states, P(arch), rate over the flowing
+    runs, and the difference from LIGGGHTS over all runs."""
+    rows = read(path)
+    by = {}
+    for r in rows:
+        by.setdefault(r["point"], {}).setdefault(r["variant"], []).append(r)
+    print("| point | solver | n | flow/partial/arch | P(arch) [95 %] | retained kg, mean +- sd | minus LIGGGHTS +- s.e. |"
+          " rate kg/s (flowing) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for point in sorted(by, key=lambda p: (float(p.split("_")[0][3:]), float(p.split("_")[1][3:-1]))):
+        vs = by[point]
+        ref = [float(r["retained_kg"]) for r in vs.get("liggghts", [])]
+        for v in ["liggghts"] + sorted(x for x in vs if x != "liggghts"):
+            if v not in vs:
+                continue
+            rs = vs[v]
+            ret = [float(r["retained_kg"]) for r in rs]
+            cnt = [sum(r["state"] == s for r in rs) for s in ("flow", "partial", "arch")]
+            k = cnt[1] + cnt[2]
+            lo, hi = wilson(k, len(rs))
+            m, sd = mean_sd(ret)
+            d = "-"
+            if v != "liggghts" and len(ref) >= 2 and len(ret) >= 2:
+                dd = statistics.mean(ret) - statistics.mean(ref)
+                se = math.sqrt(statistics.variance(ret) / len(ret) + statistics.variance(ref) / len(ref))
+                d = "%+.3f +- %.3f%s" % (dd, se, " *" if abs(dd) > 2 * se else "")
+            q = [float(r["rate_flow_kg_s"]) for r in rs if r["state"] == "flow"]
+            qs = "%.3f (%d)" % (statistics.mean(q), len(q)) if q else "-"
+            sds = "%.3f" % sd if len(ret) > 1 else "-"
+            print("| %s | %s | %d | %d/%d/%d | %.2f [%.2f, %.2f] | %.3f +- %s | %s | %s |" % (
+                point.replace("_", " "), v, len(rs), cnt[0], cnt[1], cnt[2], k / len(rs), lo, hi, m, sds, d, qs))
+
+
 if __name__ == "__main__":
     if sys.argv[1] == "row":
         row(*sys.argv[2:10])
@@ -140,5 +174,8 @@ if __name__ == "__main__":
         print(",".join(COLUMNS))
     elif sys.argv[1] == "summary":
         summary(sys.argv[2])
+    elif sys.argv[1] == "markdown":
+        markdown(sys.argv[2])
     else:
-        sys.exit("usage: agreement_matrix.py row H5 POINT VARIANT SEED WALL COMMIT | header | summary CSV")
+        sys.exit("usage: agreement_matrix.py row H5 POINT VARIANT SEED WALL CPU COMMIT CASE | header | upgrade |"
+                 " summary CSV | markdown CSV")
