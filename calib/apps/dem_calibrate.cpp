@@ -32,16 +32,22 @@ int main(int argc, char** argv) {
   plan->add_option("--measurements", r.measurements, "measurement file instead of the file's `measurements`");
   auto* run = app.add_subcommand("run", "run the waves until a stop rule, then the confirmation runs (resumable)");
   run->add_option("dir", r.dir, "calibration folder")->required();
-  run->add_option("-P,--procs", r.run.procs, "concurrent runs (local pool)")->check(CLI::PositiveNumber);
-  run->add_option("-T,--threads", threads, "threads per run")->check(CLI::PositiveNumber);
-  run->add_option("--max-runs", r.run.max_runs, "start at most N runs in this call, then stop");
-  run->add_option("--solver", solver, "dem-run executable (default: next to dem-calibrate)");
-  run->add_flag("--quiet", quiet, "no progress lines");
-  run->add_flag("--slurm", r.slurm, "each wave as a SLURM array (DIR/wave<k>/sweep.sbatch) instead of the local pool");
-  run->add_flag("--submit", r.submit, "with --slurm: submit with `sbatch --wait` and go on when the array is done");
-  run->add_option("--max-parallel", r.slurm_options.max_parallel, "SLURM array throttle (%N)");
-  run->add_option("--partition", r.slurm_options.partition, "SLURM partition");
-  run->add_option("--time", r.slurm_options.time_limit, "SLURM time limit per task");
+  auto* target = app.add_subcommand("target", "run the file's [truth] and write a synthetic measurement file");
+  target->add_option("config", r.config, "calibration file (TOML) with a [truth] table")->required();
+  target->add_option("--out", r.dir, "folder of the truth's runs; its measurements.toml is the result")->required();
+  target->add_option("--measurements", r.measurements, "template measurement file instead of the file's");
+  for (auto* c : {run, target}) {
+    c->add_option("-P,--procs", r.run.procs, "concurrent runs (local pool)")->check(CLI::PositiveNumber);
+    c->add_option("-T,--threads", threads, "threads per run")->check(CLI::PositiveNumber);
+    c->add_option("--max-runs", r.run.max_runs, "start at most N runs in this call, then stop");
+    c->add_option("--solver", solver, "dem-run executable (default: next to dem-calibrate)");
+    c->add_flag("--quiet", quiet, "no progress lines");
+    c->add_flag("--slurm", r.slurm, "each wave as a SLURM array (DIR/wave<k>/sweep.sbatch) instead of the local pool");
+    c->add_flag("--submit", r.submit, "with --slurm: submit with `sbatch --wait` and go on when the array is done");
+    c->add_option("--max-parallel", r.slurm_options.max_parallel, "SLURM array throttle (%N)");
+    c->add_option("--partition", r.slurm_options.partition, "SLURM partition");
+    c->add_option("--time", r.slurm_options.time_limit, "SLURM time limit per task");
+  }
   auto* status = app.add_subcommand("status", "what has run, each wave's NROY volume, what comes next");
   status->add_option("dir", r.dir, "calibration folder")->required();
   auto* report = app.add_subcommand("report", "report.md, report.json and figures of the waves analysed so far");
@@ -53,7 +59,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
-  r.verb = *plan ? "plan" : *run ? "run" : *status ? "status" : "report";
+  r.verb = *plan ? "plan" : *run ? "run" : *status ? "status" : *target ? "target" : "report";
   r.run.solver = solver.empty() ? default_solver_path() : solver;
   r.run.threads = threads;
   r.run.progress = !quiet;
@@ -62,7 +68,7 @@ int main(int argc, char** argv) {
   r.slurm_options.sweep_exe = beside_self("dem-sweep");
   r.slurm_options.solver = std::filesystem::absolute(r.run.solver).string();
   try {
-    if (r.verb == "run" && !std::filesystem::exists(r.run.solver))
+    if ((r.verb == "run" || r.verb == "target") && !std::filesystem::exists(r.run.solver))
       throw InputError(r.run.solver, "solver not found (use --solver)");
     calibrate_main(r, std::cout);
     return 0;

@@ -137,13 +137,20 @@ Eigen::VectorXd unit_of(const CalibrationConfig& c, const std::map<std::string, 
 void checks_section(const CalibrationState& s, std::ostringstream& o) {
   const CalibrationConfig& c = s.folder.config;
   if (c.checks.empty()) return;
-  o << "## Check points\n\n| point | values | implausibility | in NROY | in credible region |\n|---|---|---|---|---|\n";
+  o << "## Check points\n\n| point | values | implausibility (all waves) | largest target, last emulators | in NROY |"
+       " in credible region |\n|---|---|---|---|---|---|\n";
   for (const auto& cp : c.checks) {
     const Eigen::VectorXd u = unit_of(c, cp.set);
     const double I = nroy_implausibility(s.sets, u.transpose(), c)[0];
+    Eigen::MatrixXd per;
+    Eigen::VectorXd comb;
+    implausibility_many(s.sets.back(), u.transpose(), c, &per, comb);
+    int worst = 0;
+    per.row(0).maxCoeff(&worst);
     std::string vals;
     for (const auto& [k, v] : cp.set) vals += (vals.empty() ? "" : ", ") + k + " = " + num(v);
-    o << "| " << cp.name << " | " << vals << " | " << num(I, 3) << " | " << (I <= c.cutoff ? "yes" : "no") << " | "
+    o << "| " << cp.name << " | " << vals << " | " << num(I, 3) << " | " << s.sets.back().ems[worst].target.name()
+      << " (" << num(per(0, worst), 3) << ") | " << (I <= c.cutoff ? "yes" : "no") << " | "
       << (in_credible_region(s.post, s.sets, u, c) ? "yes" : "no") << " |\n";
   }
   o << "\n";

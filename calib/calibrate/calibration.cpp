@@ -19,6 +19,7 @@
 
 #include "calib_report.hpp"
 #include "collect.hpp"
+#include "iso.hpp"
 #include "errors.hpp"
 #include "sampling.hpp"
 #include "text_out.hpp"
@@ -173,8 +174,8 @@ void plan(const CalibrateRequest& r, std::ostream& out) {
   plan_rows(c.base_case, runs, wave_dir(r.dir, 1), "wave 1 of " + c.source);
   write_text_atomic(cfg_path, cfg_text);  // last: its presence means "planned"
   out << "wave 1: " << runs.size() << " runs (" << c.first_points << " points x " << c.openings.size()
-      << " openings + " << c.replicate_points << " replicate points x " << c.replicate_seeds.size()
-      << " seeds) in " << wave_dir(r.dir, 1) << "; budget " << c.budget_runs << " runs\n";
+      << " openings + " << c.replicate_points << " replicate points x " << c.replicate_seeds.size() << " seeds x "
+      << c.openings.size() << " openings) in " << wave_dir(r.dir, 1) << "; budget " << c.budget_runs << " runs\n";
 }
 
 // ---------------------------------------------------------------------------------------------------- analysis
@@ -246,34 +247,40 @@ struct RunBudget {
   int left = -1;  ///< --max-runs still to start (-1: no limit)
 };
 
-/// Runs the missing rows of a dem-sweep folder; false when runs are left (SLURM to submit, --max-runs reached).
-bool ensure_runs(const CalibrateRequest& r, const Manifest& m, RunBudget& b, std::ostream& out) {
+int missing_runs(const Manifest& m) {
   int missing = 0;
-  for (const auto& row : m.rows) missing += !fs::exists(run_file(m.dir, row.run_id));
+  for (const auto& row : m.rows) missing += !run_file_usable(run_file(m.dir, row.run_id));
+  return missing;
+}
+
+/// The folder's missing rows as a SLURM array: the script written, and with --submit waited for.
+bool slurm_runs(const CalibrateRequest& r, const Manifest& m, std::ostream& out) {
+  int missing = missing_runs(m);
   if (missing == 0) return true;
-  if (r.slurm) {
-    SlurmOptions so = r.slurm_options;
-    so.job_name = "dd-calib-" + fs::path(m.dir).filename().string();
-    const std::string script = emit_slurm(m, so);
-    if (!r.submit) {
-      out << "pending: " << missing << " runs of " << m.dir << "; submit `sbatch " << script
-          << "`, then call `dem-calibrate run " << r.dir << " --slurm` again\n";
-      return false;
-    }
-    out << "sbatch --wait " << script << " (" << missing << " runs)\n" << std::flush;
-    const pid_t pid = fork();
-    if (pid == 0) {
-      execlp("sbatch", "sbatch", "--wait", script.c_str(), static_cast<char*>(nullptr));
-      _exit(127);
-    }
-    int st = 0;
-    if (pid < 0 || waitpid(pid, &st, 0) < 0) throw RunError("cannot run sbatch for " + script);
-    missing = 0;
-    for (const auto& row : m.rows) missing += !fs::exists(run_file(m.dir, row.run_id));
-    if (missing) throw RunError(m.dir + ": " + std::to_string(missing) + " runs have no run file after sbatch (logs in " +
-                                m.dir + "/logs); calling run again resubmits them");
-    return true;
+  SlurmOptions so = r.slurm_options;
+  so.job_name = "dd-calib-" + fs::path(m.dir).filename().string();
+  const std::string script = emit_slurm(m, so);
+  if (!r.submit) {
+    out << "pending: " << missing << " runs of " << m.dir << "; submit `sbatch " << script
+        << "`, then call `dem-calibrate run " << r.dir << " --slurm` again\n";
+    return false;
   }
+  out << "sbatch --wait " << script << " (" << missing << " runs)\n" << std::flush;
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execlp("sbatch", "sbatch", "--wait", script.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  int st = 0;
+  if (pid < 0 || waitpid(pid, &st, 0) < 0) throw RunError("cannot run sbatch for " + script);
+  if ((missing = missing_runs(m)))
+    throw RunError(m.dir + ": " + std::to_string(missing) + " runs have no run file after sbatch (logs in " + m.dir +
+                   "/logs); calling run again resubmits them");
+  return true;
+}
+
+/// The folder's missing rows by the local pool (run_sweep skips every usable run file); false when runs are left.
+bool pool_runs(const CalibrateRequest& r, const Manifest& m, RunBudget& b, std::ostream& out) {
   RunOptions o = r.run;
   o.max_runs = b.left;
   const SweepSummary s = run_sweep(m, o);
@@ -283,6 +290,10 @@ bool ensure_runs(const CalibrateRequest& r, const Manifest& m, RunBudget& b, std
     for (const auto& row : m.rows)
       if (fs::exists(fail_file(m.dir, row.run_id))) logs += "\n  " + log_file(m.dir, row.run_id);
     throw RunError(m.dir + ": " + std::to_string(s.failed) + " runs failed; calling run again retries them; logs:" + logs);
+  }
+  if (s.busy > 0) {
+    out << s.busy << " runs of " << m.dir << " are being run by another runner; call run again when it is done\n";
+    return false;
   }
   if (s.remaining > 0) {
     out << "stopped by --max-runs: " << s.remaining << " runs of " << m.dir << " not started; run again to go on\n";
@@ -295,7 +306,7 @@ bool ensure_runs(const CalibrateRequest& r, const Manifest& m, RunBudget& b, std
 bool complete_folder(const CalibrateRequest& r, const CalFolder& f, const std::string& d, RunBudget& b,
                      std::ostream& out) {
   const Manifest m = read_manifest(d);
-  if (!ensure_runs(r, m, b, out)) return false;
+  if (!(r.slurm ? slurm_runs(r, m, out) : pool_runs(r, m, b, out))) return false;
   if (!fs::exists(path_in(d, "results.csv"))) collect_to_csv(m, f.config.angles);
   return true;
 }
@@ -377,6 +388,87 @@ void run(const CalibrateRequest& r, std::ostream& out) {
   out << "\nreport: dem-calibrate report " << r.dir << "\n";
 }
 
+// ------------------------------------------------------------------------------------------------------ target
+
+std::vector<PlannedRun> truth_runs(const CalibrationConfig& c) {
+  std::vector<PlannedRun> out;
+  for (auto seed : c.truth.seeds)
+    for (double w : c.openings) {
+      Assignment a = c.fixed;
+      for (const auto& [k, v] : c.truth.set) a[k] = value_text(v);
+      for (const auto& t : c.ties) a[t.key] = a.at(t.same_as);
+      a[kSlotKey] = value_text(w);
+      a[c.seed_key] = std::to_string(seed);
+      out.push_back({run_id_of(a), a});
+    }
+  return out;
+}
+
+/// One target of the synthetic file: mean, sample sd and count of the truth's runs, the template's relative band.
+std::string target_line(const Target& tmpl, const std::vector<double>& v) {
+  double mean = 0, ss = 0;
+  for (double x : v) mean += x / double(v.size());
+  for (double x : v) ss += (x - mean) * (x - mean);
+  std::ostringstream o;
+  o << key_of(tmpl.observable) << " = { mean = " << json_num(mean, 6);
+  if (v.size() > 1) o << ", rep_std = " << json_num(std::sqrt(ss / double(v.size() - 1)), 4) << ", reps = " << v.size();
+  if (tmpl.mean != 0) o << ", tol_rel = " << json_num(tmpl.half_width / std::abs(tmpl.mean), 4);
+  if (!tmpl.use) o << ", use = false";
+  o << " }\n";
+  return o.str();
+}
+
+std::string target_text(const CalibrationConfig& c, const Measurements& tmpl, const std::vector<RunPoint>& runs) {
+  std::ostringstream o;
+  o << "# SYNTHETIC target made by `dem-calibrate target " << c.source << "` from its [truth]:";
+  for (const auto& [k, v] : c.truth.set) o << " " << k << " = " << json_num(v, 8);
+  o << "\n# Means over the truth's runs (one per seed), rep_std their sample sd; openings, observables, use flags and\n"
+    << "# relative bands as in the template " << tmpl.source << ".\n\n[band]\nrel_tol = " << json_num(tmpl.rel_tol)
+    << "\n";
+  for (double w : c.openings)
+    for (const auto& om : tmpl.openings) {
+      if (std::abs(om.slot_width_m - w) > 1e-9) continue;
+      int n = 0, arched = 0;
+      for (const auto& r : runs)
+        if (std::abs(r.slot_width_m - w) < 1e-9 && r.record.status == RunStatus::ok) ++n, arched += r.record.arching;
+      o << "\n[[opening]]\nslot_width_m = " << value_text(w) << "\narched = " << (2 * arched > n ? "true" : "false")
+        << "   # " << arched << " of " << n << " runs arched\n";
+      for (const auto& t : om.targets) {
+        std::vector<double> v;
+        for (const auto& r : runs)
+          if (std::abs(r.slot_width_m - w) < 1e-9 && r.record.status == RunStatus::ok)
+            if (const double x = observable_value(r.record, t.observable); std::isfinite(x)) v.push_back(x);
+        if (v.empty()) o << "# " << key_of(t.observable) << ": no run gave a value\n";
+        else o << target_line(t, v);
+      }
+    }
+  return o.str();
+}
+
+void target(const CalibrateRequest& r, std::ostream& out) {
+  const CalibrationConfig c = read_calibration(r.config, r.measurements);
+  if (!c.truth.given) throw InputError(c.source, "no [truth] table (set = { ... }, seeds = [...]) to make a target of");
+  const auto planned = truth_runs(c);
+  if (has_manifest(r.dir)) {
+    const Manifest m = read_manifest(r.dir);
+    bool same = m.rows.size() == planned.size();
+    for (size_t i = 0; same && i < planned.size(); ++i) same = m.rows[i].run_id == planned[i].run_id;
+    if (!same) throw InputError(r.dir, "holds the runs of another truth (remove it or choose another --out)");
+  } else {
+    plan_rows(c.base_case, planned, r.dir, "[truth] of " + c.source);
+  }
+  CalFolder f;
+  f.dir = r.dir;
+  f.config = c;
+  RunBudget b{r.run.max_runs};
+  if (!complete_folder(r, f, r.dir, b, out)) return;
+  std::vector<RunPoint> runs;
+  append_runs(c, r.dir, 1, runs);
+  const std::string path = path_in(r.dir, "measurements.toml");
+  write_text_atomic(path, target_text(c, read_measurements(c.measurements_file), runs));
+  out << "synthetic measurements of the truth (" << runs.size() << " runs): " << path << "\n";
+}
+
 // ------------------------------------------------------------------------------------------------------ status
 
 void status(const CalibrateRequest& r, std::ostream& out) {
@@ -443,13 +535,14 @@ void calibrate_main(const CalibrateRequest& r, std::ostream& out) {
   if (r.verb == "plan") plan(r, out);
   else if (r.verb == "run") run(r, out);
   else if (r.verb == "status") status(r, out);
+  else if (r.verb == "target") target(r, out);
   else if (r.verb == "report") {
     const CalibrationState s = analyse_folder(r.dir);
     const std::string d = r.report_dir.empty() ? path_in(r.dir, "report") : r.report_dir;
     write_calibration_report(s, d, r.plots);
     out << "report: " << path_in(d, "report.md") << ", " << path_in(d, "report.json") << "\n";
   } else {
-    throw InputError("", "unknown verb '" + r.verb + "' (plan|run|status|report)");
+    throw InputError("", "unknown verb '" + r.verb + "' (plan|run|status|report|target)");
   }
 }
 

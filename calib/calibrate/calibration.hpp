@@ -6,6 +6,8 @@
 ///   DIR/confirm/           the confirmation runs of the best point (a dem-sweep folder)
 ///   DIR/result.toml        written when the calibration has stopped and its confirmation runs are in
 ///   DIR/report/            report.md, report.json and the figures
+/// `target CONFIG --out T` runs the file's [truth] at every opening with each truth seed (T is a dem-sweep folder)
+/// and writes T/measurements.toml: a synthetic measurement file shaped like the file's `measurements` (template).
 #include <Eigen/Dense>
 #include <iosfwd>
 #include <string>
@@ -24,11 +26,11 @@ constexpr const char* kSlotKey = "apparatus.slot_width_m";
 
 /// What one call of dem-calibrate does (the CLI fills it in).
 struct CalibrateRequest {
-  std::string verb;          ///< plan | run | status | report
-  std::string dir;           ///< the calibration folder
-  std::string config;        ///< plan: the calibration file
-  std::string measurements;  ///< plan: replaces the file's `measurements` key (optional)
-  RunOptions run;            ///< run: solver, -P, -T, --max-runs
+  std::string verb;          ///< plan | run | status | report | target
+  std::string dir;           ///< the calibration folder (target: the folder of the truth's runs)
+  std::string config;        ///< plan, target: the calibration file
+  std::string measurements;  ///< plan, target: replaces the file's `measurements` key (optional)
+  RunOptions run;            ///< run, target: solver, -P, -T, --max-runs
   bool slurm = false;        ///< run: each wave as a SLURM array instead of the local pool
   bool submit = false;       ///< run --slurm: `sbatch --wait` each wave's script and go on
   SlurmOptions slurm_options;

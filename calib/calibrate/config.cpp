@@ -260,6 +260,24 @@ void parse_model(const Reader& r, const toml::table& root, CalibrationConfig& c)
   c.credible = r.number_in(sa, "credible", c.credible, 0.5, 0.999, "sampling.");
 }
 
+/// `set = { "key" = value, ... }` of a table: a value for every parameter, inside its range.
+std::map<std::string, double> parameter_set(const Reader& r, const toml::table& t, const CalibrationConfig& c,
+                                            const std::string& ctx) {
+  const toml::table* set = t["set"].as_table();
+  if (!set) r.fail(&t, ctx + ".set must be a table { \"case.key\" = value, ... } over the parameters");
+  std::map<std::string, double> out;
+  for (const auto& [k, v] : *set) out[std::string(k.str())] = r.number(v, ctx + ".set." + std::string(k.str()));
+  for (const auto& p : c.params) {
+    if (!out.count(p.key)) r.fail(&t, ctx + ".set lacks parameter " + p.key);
+    const double v = out.at(p.key);
+    if (!(v >= p.lo && v <= p.hi))
+      r.fail(&t, ctx + ".set." + p.key + " = " + value_text(v) + " outside its range [" + Reader::text(p.lo) + ", " +
+                     Reader::text(p.hi) + "]");
+  }
+  if (out.size() != c.params.size()) r.fail(&t, ctx + ".set has a key that is not a parameter");
+  return out;
+}
+
 void parse_output(const Reader& r, const toml::table& root, CalibrationConfig& c) {
   const toml::table& an = r.table_or_empty(root, "angles");
   r.check_keys(an, {"band_width", "slice", "max_speed"}, "angles");
@@ -278,19 +296,17 @@ void parse_output(const Reader& r, const toml::table& root, CalibrationConfig& c
       r.check_keys(*t, {"name", "set"}, ctx);
       CalCheckPoint cp;
       cp.name = r.string_of(*t, "name", ctx, {}, ctx + ".");
-      const toml::table* set = (*t)["set"].as_table();
-      if (!set) r.fail(t, ctx + ".set must be a table { \"case.key\" = value, ... } over the parameters");
-      for (const auto& [k, v] : *set) cp.set[std::string(k.str())] = r.number(v, ctx + ".set." + std::string(k.str()));
-      for (const auto& p : c.params) {
-        if (!cp.set.count(p.key)) r.fail(t, ctx + ".set lacks parameter " + p.key);
-        const double v = cp.set.at(p.key);
-        if (!(v >= p.lo && v <= p.hi))
-          r.fail(t, ctx + ".set." + p.key + " = " + value_text(v) + " outside its range [" + Reader::text(p.lo) +
-                        ", " + Reader::text(p.hi) + "]");
-      }
-      if (cp.set.size() != c.params.size()) r.fail(t, ctx + ".set has a key that is not a parameter");
+      cp.set = parameter_set(r, *t, c, ctx);
       c.checks.push_back(cp);
     }
+  }
+  if (const toml::node* n = root.get("truth")) {
+    if (!n->as_table()) r.fail(n, "[truth] must be a table with set = { ... } and seeds = [...]");
+    r.check_keys(*n->as_table(), {"set", "seeds"}, "truth");
+    c.truth.given = true;
+    c.truth.set = parameter_set(r, *n->as_table(), c, "truth");
+    c.truth.seeds = r.integers(n->as_table()->get("seeds"), "truth.seeds", c.truth.seeds);
+    if (c.truth.seeds.empty()) r.fail(n, "truth.seeds is empty");
   }
 }
 
@@ -323,7 +339,7 @@ CalibrationConfig read_calibration(const std::string& path, const std::string& m
   }
   r.check_keys(root, {"base_case", "measurements", "seed", "fixed", "parameter", "tie", "observables", "waves",
                       "replicates", "implausibility", "stop", "emulator", "sampling", "confirm", "angles", "report",
-                      "check"}, "");
+                      "check", "truth"}, "");
   CalibrationConfig c;
   c.source = r.file;
   c.base_case = r.path_of(root, "base_case");
@@ -333,6 +349,13 @@ CalibrationConfig read_calibration(const std::string& path, const std::string& m
   parse_field(r, root, c);
   parse_observables(r, root, c);
   parse_plan(r, root, c);
+  for (const std::string& reserved : {std::string("apparatus.slot_width_m"), c.seed_key}) {
+    bool clash = c.fixed.count(reserved) > 0;
+    for (const auto& p : c.params) clash |= p.key == reserved;
+    for (const auto& t : c.ties) clash |= t.key == reserved;
+    if (clash) r.fail(nullptr, reserved + " is set by dem-calibrate itself (openings, replicate seeds): not a parameter, "
+                                          "tie or fixed key");
+  }
   parse_model(r, root, c);
   parse_output(r, root, c);
   const Measurements m = read_measurements(c.measurements_file);

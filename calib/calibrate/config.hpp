@@ -32,6 +32,13 @@ struct CalCheckPoint {
   std::map<std::string, double> set;  ///< a value for every parameter
 };
 
+/// A known truth for `dem-calibrate target`: the point whose runs make a synthetic measurement file.
+struct CalTruth {
+  bool given = false;
+  std::map<std::string, double> set;  ///< a value for every parameter
+  std::vector<std::int64_t> seeds = {1001, 1002, 1003};
+};
+
 enum class Combine { max, second_max };
 
 struct CalibrationConfig {
@@ -67,6 +74,7 @@ struct CalibrationConfig {
   std::vector<double> ced_slices;  ///< CED values of the overlap plots (empty: posterior quantiles)
   int raster = 120;
   std::vector<CalCheckPoint> checks;
+  CalTruth truth;
 
   int dim() const { return int(params.size()); }
   /// Runs of a wave of `points` points with `replicates` of them repeated at every replicate seed.

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "calibration.hpp"
+#include "measurements.hpp"
 #include "test_files.hpp"
 
 using namespace dd::calib;
@@ -214,4 +215,29 @@ TEST_CASE("dem-calibrate: resumes after a solver crash and after SIGKILL, never 
   CHECK(kill_calls.size() == runs);
   CHECK(repeated(kill_calls) <= 2);
   CHECK(text(kill / "cal" / "result.toml") == expected);
+}
+
+TEST_CASE("dem-calibrate target: the [truth]'s runs make a synthetic measurement file", "[calibrate][loop]") {
+  Env env;
+  const fs::path d = planned("target", env);
+  test::write(d / "cal.toml", std::string(kCalibration) +
+                                  "[truth]\nset = { \"contact.friction_pp\" = 0.62, \"contact.rolling_friction\" = 0.37, "
+                                  "\"contact.ced_j_m3\" = 4.5e5, \"walls.aed_j_m3\" = 1.4e5 }\nseeds = [7, 8, 9]\n");
+  const std::string args = "target " + (d / "cal.toml").string() + " --out " + (d / "truth").string() + " --solver " +
+                           FAKE_DEM_RUN + " --quiet";
+  REQUIRE(calibrate(d, args, "target.out") == 0);
+  const Measurements m = read_measurements((d / "truth" / "measurements.toml").string());
+  REQUIRE(m.openings.size() == 3);
+  CHECK(m.openings[0].arched);
+  CHECK_FALSE(m.openings[1].arched);
+  REQUIRE(m.openings[1].targets.size() == 2);
+  const Target& mass = m.openings[1].targets[0];
+  CHECK(mass.mean == Approx(1.96).epsilon(0.03));  // the fake's value at the truth, within the 1 % seed noise
+  CHECK(mass.reps == 3);
+  CHECK(mass.rep_std > 0);
+  CHECK(mass.half_width == Approx(0.1 * mass.mean).epsilon(1e-3));
+  CHECK(calls(d / "calls.log").size() == 9);
+  REQUIRE(calibrate(d, args, "target2.out") == 0);  // again: nothing to run
+  CHECK(calls(d / "calls.log").size() == 9);
+  CHECK(repeated(calls(d / "calls.log")) == 0);
 }
