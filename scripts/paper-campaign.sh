@@ -78,8 +78,11 @@ run_all() {
     # at least every 0.25 s of simulated time.
     # Wall seconds summed over every start of this run (a resumed run's earlier starts included).
     local wall_file="$CAMPAIGN_DIR/$name.wall_s"
-    if "$BUILD/dem-run" "$ROOT/$case" "${sets[@]}" --set output.checkpoint_interval_s=0.25 --threads "$THREADS" \
-         --resume --quiet --out "$h5" >> "$LOG" 2>&1; then
+    # A run resumes on the thread count it started with (results are reproducible per count).
+    local threads_file="$CAMPAIGN_DIR/$name.threads"
+    [ -f "$threads_file" ] && [ -f "$h5.ckpt" ] || echo "$THREADS" > "$threads_file"
+    if "$BUILD/dem-run" "$ROOT/$case" "${sets[@]}" --set output.checkpoint_interval_s=0.25 \
+         --threads "$(cat "$threads_file")" --resume --quiet --out "$h5" >> "$LOG" 2>&1; then
       echo $(( $(date +%s) - t0 )) >> "$wall_file"
       record "$name" "$case" "$rest" "$h5" "$(awk '{s += $1} END {print s}' "$wall_file")"
       echo "$(date -u +%FT%TZ) $name: done" >> "$LOG"
