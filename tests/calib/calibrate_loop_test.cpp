@@ -139,6 +139,7 @@ int repeated(const std::map<std::string, int>& n) {
 TEST_CASE("dem-calibrate: plan, run, status and report on the fake solver find the truth", "[calibrate][loop]") {
   Env env;
   const fs::path d = planned("full", env);
+  env.set("FAKE_DEM_UNSTABLE_MU_PP", "0.95");  // a corner of the field goes unstable: masked and reported
   REQUIRE(calibrate(d, run_args(d), "run.out") == 0);
   const std::string out = text(d / "run.out");
   CHECK_THAT(out, Catch::Contains("wave 1: 42 runs") && Catch::Contains("stopped after wave"));
@@ -157,6 +158,8 @@ TEST_CASE("dem-calibrate: plan, run, status and report on the fake solver find t
   const std::string md = text(rep / "report.md");
   CHECK_THAT(md, Catch::Contains("## Confirmation runs") && Catch::Contains("## Identifiability") &&
                      Catch::Contains("![overlap_ced"));
+  CHECK_THAT(md, Catch::Contains("runs were masked") && Catch::Contains("Region that produced them") &&
+                     Catch::Contains("overlap guard tripped"));
   // The truth lies inside the final NROY and the credible region.
   const CalibrationState s = analyse_folder((d / "cal").string());
   const CalibrationConfig& c = s.folder.config;
@@ -240,4 +243,21 @@ TEST_CASE("dem-calibrate target: the [truth]'s runs make a synthetic measurement
   REQUIRE(calibrate(d, args, "target2.out") == 0);  // again: nothing to run
   CHECK(calls(d / "calls.log").size() == 9);
   CHECK(repeated(calls(d / "calls.log")) == 0);
+}
+
+TEST_CASE("dem-calibrate run: a SLURM array per wave, --max-runs, and status in between", "[calibrate][loop]") {
+  Env env;
+  const fs::path d = planned("slurm", env);
+  const std::string dir = (d / "cal").string();
+  REQUIRE(calibrate(d, "run " + dir + " --slurm -T 2 --max-parallel 4 --solver " + FAKE_DEM_RUN, "slurm.out") == 0);
+  CHECK_THAT(text(d / "slurm.out"), Catch::Contains("pending: 42 runs") && Catch::Contains("sbatch"));
+  const std::string script = text(d / "cal" / "wave1" / "sweep.sbatch");
+  CHECK_THAT(script, Catch::Contains("--array=0-41%4") && Catch::Contains("run-one") && Catch::Contains("--threads 2"));
+  CHECK(calls(d / "calls.log").empty());  // nothing ran here
+  REQUIRE(calibrate(d, run_args(d) + " --max-runs 5", "max.out") == 0);
+  CHECK_THAT(text(d / "max.out"), Catch::Contains("stopped by --max-runs"));
+  CHECK(calls(d / "calls.log").size() == 5);
+  REQUIRE(calibrate(d, "status " + dir, "status.out") == 0);
+  CHECK_THAT(text(d / "status.out"), Catch::Contains("wave 1: 5/42 runs have a run file") &&
+                                         Catch::Contains("next: dem-calibrate run"));
 }
