@@ -110,9 +110,12 @@ Emulator fit_one(const EmTarget& t, const std::vector<RunPoint>& runs, const Cal
   o.mean = c.mean == GpMean::linear && e.n_train > c.dim() + 2 ? GpMean::linear : GpMean::constant;
   o.restarts = c.restarts;
   o.seed = c.seed ^ fnv1a64(t.name());
-  // An arching indicator is a probability: keep its prior sd at least 0.2, so all-equal data (nothing arched yet)
-  // rule out only the neighbourhood of the runs, not the whole field.
-  if (t.arching) o.signal_var_min = 0.04;
+  // An arching indicator is a probability: keep its prior sd at least 0.2 and its lengths within the cube, so
+  // all-equal data (nothing arched yet) rule out only the neighbourhood of the runs, not the whole field.
+  if (t.arching) {
+    o.signal_var_min = 0.04;
+    o.length_max = 1.0;
+  }
   // Two or more replicate degrees of freedom fix the nugget at the seed scatter; fewer leave it to the likelihood.
   if (e.seed_dof >= 2) o.nugget_var = e.var_seed;
   e.gp = Gp::fit_ml(X, y, o);

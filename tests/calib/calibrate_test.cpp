@@ -329,3 +329,34 @@ TEST_CASE("plan: bad input exits with InputError and writes nothing", "[calibrat
   r.config = f.write_cal("seed = 7\n" + std::string(kParam));
   CHECK_THROWS_AS(calibrate_main(r, out), InputError);  // a different calibration in the same folder
 }
+
+TEST_CASE("history matching: an arching constraint nothing has met yet rules out only the runs' neighbourhood",
+          "[calibrate][history]") {
+  // Wave 1 of 12 points in 4-D: none arched at an opening where the experiment arched. The runs themselves are
+  // ruled out; far from them the indicator's prior keeps the field open for the next wave.
+  CalibrationConfig c = unit_field(4);
+  c.openings = {0.09};
+  c.restarts = 2;
+  EmTarget t;
+  t.slot_width_m = 0.09;
+  t.arching = true;
+  t.z = 1;
+  std::vector<RunPoint> runs;
+  for (const auto& u : latin_hypercube(12, 4, 5)) {
+    RunPoint r;
+    r.wave = 1;
+    r.run_id = r.point_id = std::to_string(runs.size());
+    r.u = u;
+    r.slot_width_m = 0.09;
+    r.record.status = RunStatus::ok;
+    r.record.arching = false;
+    runs.push_back(r);
+  }
+  const EmulatorSet s = fit_emulators({t}, runs, 1, c);
+  REQUIRE(s.ems.size() == 1);
+  const Eigen::VectorXd at_run = Eigen::Map<const Eigen::VectorXd>(runs[0].u.data(), 4);
+  CHECK(nroy_implausibility({s}, at_run.transpose(), c)[0] > c.cutoff);
+  const NroySample n = sample_nroy({s}, c, 1000000, 8);
+  CHECK(n.fraction() > 0.05);
+  CHECK(n.fraction() < 0.95);
+}
