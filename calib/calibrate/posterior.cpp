@@ -110,27 +110,30 @@ std::vector<PrincipalAxis> principal_axes(const Eigen::MatrixXd& X, const Eigen:
   return out;
 }
 
-Posterior posterior(const std::vector<EmulatorSet>& waves, const NroySample& nroy, const Eigen::MatrixXd& fallback,
-                    const CalibrationConfig& c) {
-  const EmulatorSet& last = waves.back();
-  Posterior p;
-  const Eigen::MatrixXd& pool = nroy.points.rows() > 0 ? nroy.points : fallback;
-  const Eigen::VectorXd ll = log_likelihood_many(last, pool, c);
+namespace {
+
+/// The best point: the pool's point of largest likelihood, refined; the refined point only if it stays in NROY.
+void best_point(const std::vector<EmulatorSet>& waves, const Eigen::MatrixXd& pool, const Eigen::VectorXd& ll,
+                bool pool_is_nroy, const CalibrationConfig& c, Posterior& p) {
   int best = 0;
   ll.maxCoeff(&best);
   std::vector<double> start(pool.cols());
   for (int j = 0; j < int(pool.cols()); ++j) start[j] = pool(best, j);
-  p.best_u = refine(last, start, c);
-  Eigen::VectorXd bu = Eigen::Map<Eigen::VectorXd>(p.best_u.data(), long(p.best_u.size()));
-  p.best_implausibility = nroy_implausibility(waves, bu.transpose(), c)[0];
-  if (nroy.points.rows() > 0 && p.best_implausibility > c.cutoff) {  // keep the best NROY sample instead
+  auto implausibility_of = [&](const std::vector<double>& u) {
+    return nroy_implausibility(waves, Eigen::Map<const Eigen::VectorXd>(u.data(), long(u.size())).transpose(), c)[0];
+  };
+  p.best_u = refine(waves.back(), start, c);
+  p.best_implausibility = implausibility_of(p.best_u);
+  if (pool_is_nroy && p.best_implausibility > c.cutoff) {
     p.best_u = start;
-    bu = Eigen::Map<Eigen::VectorXd>(p.best_u.data(), long(p.best_u.size()));
-    p.best_implausibility = nroy_implausibility(waves, bu.transpose(), c)[0];
+    p.best_implausibility = implausibility_of(start);
   }
-  p.best_loglik = log_likelihood(last, bu, c);
+  p.best_loglik = log_likelihood(waves.back(), Eigen::Map<const Eigen::VectorXd>(p.best_u.data(), long(start.size())), c);
   p.best_in_nroy = p.best_implausibility <= c.cutoff;
-  if (nroy.points.rows() == 0) return p;
+}
+
+/// Importance weights, the credible level, weighted quantiles and principal axes of the NROY sample.
+void sample_statistics(const NroySample& nroy, const Eigen::VectorXd& ll, const CalibrationConfig& c, Posterior& p) {
   p.samples = nroy.points;
   p.loglik = ll;
   p.weight = (ll.array() - ll.maxCoeff()).exp();
@@ -159,6 +162,18 @@ Posterior posterior(const std::vector<EmulatorSet>& waves, const NroySample& nro
   }
   p.axes = principal_axes(p.samples, p.weight);
   p.nroy_axes = principal_axes(p.samples, Eigen::VectorXd::Constant(p.samples.rows(), 1.0 / double(p.samples.rows())));
+}
+
+}  // namespace
+
+Posterior posterior(const std::vector<EmulatorSet>& waves, const NroySample& nroy, const Eigen::MatrixXd& fallback,
+                    const CalibrationConfig& c) {
+  Posterior p;
+  const bool have = nroy.points.rows() > 0;
+  const Eigen::MatrixXd& pool = have ? nroy.points : fallback;
+  const Eigen::VectorXd ll = log_likelihood_many(waves.back(), pool, c);
+  best_point(waves, pool, ll, have, c, p);
+  if (have) sample_statistics(nroy, ll, c, p);
   return p;
 }
 
