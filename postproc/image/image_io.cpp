@@ -59,7 +59,8 @@ cv::Mat load_image(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path, "cannot open image");
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "not a regular file (a device or pipe cannot be an image)");
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw InputError(path, "not a regular file (a device or pipe cannot be an image)");
   std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (bytes.empty()) throw InputError(path, "empty image file (0 bytes)");
   check_complete(bytes, path);

@@ -113,7 +113,8 @@ DumpFrame read_frame(LineReader& r) {
   // newline. A header claiming 1e18 atoms is refused here instead of exhausting memory.
   const auto here = r.in.tellg();
   if (here >= 0 && r.size > 0) {
-    const std::uintmax_t left = r.size > static_cast<std::uintmax_t>(here) ? r.size - static_cast<std::uintmax_t>(here) : 0;
+    const auto pos = static_cast<std::uintmax_t>(here);
+    const std::uintmax_t left = r.size > pos ? r.size - pos : 0;
     if (n > left / 2)
       r.fail("truncated: timestep " + std::to_string(f.timestep) + " promises " + std::to_string(n) +
              " atoms, more than the " + std::to_string(left) + " bytes left in the file can hold");

@@ -227,9 +227,11 @@ RunSnapshot read_run_file_in_process(const std::string& path, const std::string&
     throw InputError(path, where + ": position_m and radius_m hold different particle counts");
   for (std::size_t i = 0; i < pos.size(); ++i) {
     if (!pos[i].allFinite())
-      throw InputError(path, where + "/position_m: particle " + std::to_string(i) + " has a position that is not a finite number");
+      throw InputError(path, where + "/position_m: particle " + std::to_string(i) +
+                                 " has a position that is not a finite number");
     if (!(rad[i] > 0) || !std::isfinite(rad[i]))
-      throw InputError(path, where + "/radius_m: particle " + std::to_string(i) + " has a radius that is not a finite number > 0");
+      throw InputError(path, where + "/radius_m: particle " + std::to_string(i) +
+                                 " has a radius that is not a finite number > 0");
   }
   if (!std::isfinite(out.time_s)) throw InputError(path, where + ": time_s is not a finite number");
   out.particles.source = path + ":" + chosen;

@@ -87,7 +87,8 @@ int run(const Options& o) {
     if (out.empty()) continue;
     const std::string clash = dd::io::output_clashes(out, inputs);
     if (!clash.empty())
-      throw dd::ConfigError(std::string(what) + " " + out + " is also an input (" + clash + "); choose another output path");
+      throw dd::ConfigError(std::string(what) + " " + out + " is also an input (" + clash +
+                            "); choose another output path");
   }
   if (!o.out.empty() && dd::io::same_file(o.out, o.packing_out))
     throw dd::ConfigError("--out and --packing-out name the same file " + o.out);

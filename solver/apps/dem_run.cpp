@@ -42,7 +42,8 @@ struct Options {
 void refuse_clash(const std::string& out, const std::vector<std::string>& inputs, const std::string& what) {
   if (out.empty()) return;
   const std::string in = dd::io::output_clashes(out, inputs);
-  if (!in.empty()) throw dd::ConfigError(what + " " + out + " is also an input (" + in + "); choose another output path");
+  if (!in.empty())
+    throw dd::ConfigError(what + " " + out + " is also an input (" + in + "); choose another output path");
 }
 
 int run(const Options& o) {
@@ -59,8 +60,8 @@ int run(const Options& o) {
   dd::check_resources(c, dd::ResourceLimits{}, !o.allow_large);
   const std::vector<std::string> inputs = {o.case_path, c.fill.packing_file};
   if (!o.export_liggghts.empty()) {
-    for (const char* name : {"in.drawdown", "upper_box.stl", "flaps.stl", "lower_box.stl", "particles.data", "case.toml",
-                             "liggghts_export.txt"})
+    for (const char* name : {"in.drawdown", "upper_box.stl", "flaps.stl", "lower_box.stl", "particles.data",
+                             "case.toml", "liggghts_export.txt"})
       refuse_clash((std::filesystem::path(o.export_liggghts) / name).string(), inputs, "--export-liggghts writes");
   } else if (!o.check_only) {
     refuse_clash(ro.out_path, inputs, "--out");

@@ -212,7 +212,8 @@ MassSeries read_mass_file(const std::string& path) {
       r.fail("expected " + std::to_string(ncols) + " columns as on the first row, found " + std::to_string(tok.size()));
     std::vector<double> v(tok.size());
     for (std::size_t k = 0; k < tok.size(); ++k)
-      if (!parse_double(tok[k], v[k]) || !std::isfinite(v[k])) r.fail("bad number '" + tok[k] + "' (finite numbers only)");
+      if (!parse_double(tok[k], v[k]) || !std::isfinite(v[k]))
+        r.fail("bad number '" + tok[k] + "' (finite numbers only)");
     m.time_s.push_back(v[0]);
     m.mass_upper_kg.push_back(v[1]);
     const double nan = std::numeric_limits<double>::quiet_NaN();

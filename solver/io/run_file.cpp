@@ -157,7 +157,8 @@ Packing read_packing_in_process(const std::string& path, const CaseConfig& c) {
   if (!std::isfinite(out.fill_top_z_m)) throw ConfigError(path + ": fill_top_z_m is not a finite number");
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (!x[i].allFinite() || !std::isfinite(r[i]))
-      throw ConfigError(path + ": particle " + std::to_string(id[i]) + " has a position or radius that is not a finite number");
+      throw ConfigError(path + ": particle " + std::to_string(id[i]) +
+                        " has a position or radius that is not a finite number");
     if (r[i] < rmin * (1 - 1e-9) || r[i] > rmax * (1 + 1e-9))
       throw ConfigError(path + ": particle " + std::to_string(id[i]) + " has radius " + std::to_string(r[i]) +
                         " m outside the case's distribution [" + std::to_string(rmin) + ", " + std::to_string(rmax) + "] m");
@@ -198,7 +199,8 @@ void write_vtp(const std::string& path, const Snapshot& s) {
   for (auto i : s.id) o << i << '\n';
   o << "</DataArray>\n<DataArray type=\"Float64\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">\n";
   for (const auto& v : s.v) o << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
-  o << "</DataArray>\n<DataArray type=\"Float64\" Name=\"angular_velocity\" NumberOfComponents=\"3\" format=\"ascii\">\n";
+  o << "</DataArray>\n<DataArray type=\"Float64\" Name=\"angular_velocity\" NumberOfComponents=\"3\" "
+       "format=\"ascii\">\n";
   for (const auto& w : s.w) o << w.x() << ' ' << w.y() << ' ' << w.z() << '\n';
   o << "</DataArray>\n</PointData>\n</Piece></PolyData></VTKFile>\n";
   write_file_atomic(path, o.str());

@@ -1,5 +1,6 @@
 #pragma once
-/// Output that is either complete on disk or absent, and the input checks around it (docs/architecture.md, "Reliability").
+/// Output that is either complete on disk or absent, and the input checks around it (docs/architecture.md,
+/// "Reliability").
 /// Every byte goes through write(2) with its result checked, the file is flushed (fsync) and closed with the
 /// close checked, and only then renamed to its final name; on any failure the temporary is removed and an
 /// IoError names the final path and the reason (e.g. "No space left on device").

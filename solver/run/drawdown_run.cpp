@@ -471,7 +471,15 @@ class Runner {
       vtk_files_.push_back(f);
       vtk_times_.push_back(t);
     }
-    if (st_.phase != 0 && st_.phase != 1) throw IoError("checkpoint is corrupt (phase " + std::to_string(st_.phase) + ")");
+    if (st_.phase != 0 && st_.phase != 1)
+      throw IoError("checkpoint is corrupt (phase " + std::to_string(st_.phase) + ")");
+    // The driver's state as this build writes it: finite times, a snapshot index within the case's list.
+    const bool times_ok = std::isfinite(st_.t_open) && std::isfinite(st_.next_sample_t) &&
+                          std::isfinite(st_.next_checkpoint_t) && std::isfinite(st_.mass_initial) &&
+                          std::isfinite(st_.fill_top) && std::isfinite(st_.quiet_since_t) &&
+                          std::isfinite(st_.quiet_since_mass);
+    if (!times_ok || st_.next_snapshot < 0 || st_.next_snapshot > static_cast<std::int64_t>(snap_times_.size()))
+      throw IoError("checkpoint is corrupt (driver state)");
     walls_ = apparatus_walls(c_, st_.fill_top);
     sim_ = std::make_unique<Simulation>(Simulation::from_state(make_setup(c_, walls_, ts_, o_.threads), in));
   }

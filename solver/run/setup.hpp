@@ -32,7 +32,8 @@ struct ResourceEstimate {
 };
 ResourceEstimate estimate_resources(const CaseConfig& c);
 
-/// The limits dem-run checks before it starts (docs/architecture.md, "Reliability"); `dem-run --allow-large` lifts them.
+/// The limits dem-run checks before it starts (docs/architecture.md, "Reliability"); `dem-run --allow-large`
+/// lifts them.
 struct ResourceLimits {
   double max_particles = 2e6;
   double max_steps = 2e9;

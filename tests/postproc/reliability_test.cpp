@@ -95,7 +95,8 @@ TEST_CASE("damaged and truncated run files: exit 2 or a result, never a crash; -
   CHECK(slurp(d + "/kg.log").find("skipped") != std::string::npos);
 }
 
-TEST_CASE("a run file on which libhdf5 crashes is bad input; --keep-going skips it", "[postproc][reliability][corrupt]") {
+TEST_CASE("a run file on which libhdf5 crashes is bad input; --keep-going skips it",
+          "[postproc][reliability][corrupt]") {
   const std::string d = test::fresh_dir("rel_crasher");
   REQUIRE(angles("synth-heap --radius-mm 8 --out " + d + "/heap.h5", d + "/synth.log") == 0);
   dd::test::write_bytes(d + "/bad.h5", dd::test::hdf5_crasher(slurp(d + "/heap.h5")));

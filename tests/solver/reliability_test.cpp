@@ -31,8 +31,9 @@ const std::string kCase = std::string(DD_SOURCE_DIR) + "/data/cases/small.toml";
 const std::string kShort = " --threads 1 --quiet --set fill.settle_min_time_s=0 --set fill.settle_max_time_s=0.002"
                            " --set time.flow_time_s=0.0005";
 // 148 steps with a checkpoint every 37: --halt-after-steps 60 leaves the one of step 37.
-const std::string kCheckpointed = " --threads 1 --quiet --set fill.settle_min_time_s=0 --set fill.settle_max_time_s=0.002"
-                                  " --set time.flow_time_s=0.002 --set output.checkpoint_interval_s=0.0005";
+const std::string kCheckpointed = " --threads 1 --quiet --set fill.settle_min_time_s=0"
+                                  " --set fill.settle_max_time_s=0.002 --set time.flow_time_s=0.002"
+                                  " --set output.checkpoint_interval_s=0.0005";
 
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::path(DD_BINARY_DIR) / "tests" / "solver" / ("reliability_" + name);
@@ -187,7 +188,8 @@ TEST_CASE("checkpoints carry a version and a checksum; damage is a one-line erro
     for (std::size_t n : {std::size_t{3}, std::size_t{12}, std::size_t{30}, good.size() / 2, good.size() - 1}) {
       const auto [rc, log] = resume(good.substr(0, n));
       CHECK(rc == kExitIoError);
-      CHECK((log.find("truncated") != std::string::npos || log.find("not a drawdown-dem checkpoint") != std::string::npos));
+      CHECK((log.find("truncated") != std::string::npos ||
+             log.find("not a drawdown-dem checkpoint") != std::string::npos));
     }
   }
   SECTION("another format version or another file") {
