@@ -107,6 +107,20 @@ TEST_CASE("GP: mean and variance equal the closed form on 3 points (Matern 5/2)"
         Approx(2 * (1 + std::sqrt(5.0) + 5.0 / 3) * std::exp(-std::sqrt(5.0))));
 }
 
+TEST_CASE("GP: a linear mean adds its trend and the trend's uncertainty (closed form, 3 points)", "[calibrate][gp]") {
+  // H = [1, x]: beta = (H'K^-1 H)^-1 H'K^-1 y; var gets R'(H'K^-1 H)^-1 R with R = h(x) - H'K^-1 k*.
+  const Gp gp = Gp::fit_fixed(col({0.1, 0.5, 0.9}), vec({1.0, 2.0, 0.5}), GpKernel::sqexp, hyper({0.3}, 2.0, 0.01),
+                              GpMean::linear);
+  REQUIRE(gp.mean_coefficients().size() == 2);
+  CHECK(gp.mean_coefficients()[0] == Approx(1.2513164281947).epsilon(1e-10));
+  CHECK(gp.mean_coefficients()[1] == Approx(-0.625).epsilon(1e-10));
+  const GpPrediction a = gp.predict(vec({0.3})), b = gp.predict(vec({1.0}));
+  CHECK(a.mean == Approx(1.6583006941278).epsilon(1e-10));
+  CHECK(a.var == Approx(0.190723888502823).epsilon(1e-9));
+  CHECK(b.mean == Approx(0.216804335460131).epsilon(1e-10));
+  CHECK(b.var == Approx(0.264367747263595).epsilon(1e-9));
+}
+
 TEST_CASE("GP: leave-one-out equals refitting without the point", "[calibrate][gp]") {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(0, 1);
@@ -119,17 +133,19 @@ TEST_CASE("GP: leave-one-out equals refitting without the point", "[calibrate][g
     y[i] = std::sin(3 * X(i, 0)) + X(i, 1) * X(i, 1);
   }
   const GpHyper h = hyper({0.4, 0.6}, 1.0, 1e-3);
-  const Gp gp = Gp::fit_fixed(X, y, GpKernel::matern52, h);
-  const GpLoo loo = gp.loo();
-  for (int i = 0; i < n; ++i) {
-    Eigen::MatrixXd Xi(n - 1, 2);
-    Eigen::VectorXd yi(n - 1);
-    for (int k = 0, r = 0; k < n; ++k)
-      if (k != i) Xi.row(r) = X.row(k), yi[r++] = y[k];
-    const GpPrediction p = Gp::fit_fixed(Xi, yi, GpKernel::matern52, h).predict(X.row(i).transpose());
-    CHECK(loo.mean[i] == Approx(p.mean).epsilon(1e-8));
-    CHECK(loo.var[i] == Approx(p.var + h.nugget_var).epsilon(1e-8));  // predicting an observation
-    CHECK(loo.z[i] == Approx((y[i] - p.mean) / std::sqrt(p.var + h.nugget_var)).epsilon(1e-7));
+  for (GpMean mean : {GpMean::constant, GpMean::linear}) {  // the bordered system with a 1- and a 3-column basis
+    const Gp gp = Gp::fit_fixed(X, y, GpKernel::matern52, h, mean);
+    const GpLoo loo = gp.loo();
+    for (int i = 0; i < n; ++i) {
+      Eigen::MatrixXd Xi(n - 1, 2);
+      Eigen::VectorXd yi(n - 1);
+      for (int k = 0, r = 0; k < n; ++k)
+        if (k != i) Xi.row(r) = X.row(k), yi[r++] = y[k];
+      const GpPrediction p = Gp::fit_fixed(Xi, yi, GpKernel::matern52, h, mean).predict(X.row(i).transpose());
+      CHECK(loo.mean[i] == Approx(p.mean).epsilon(1e-8));
+      CHECK(loo.var[i] == Approx(p.var + h.nugget_var).epsilon(1e-8));  // predicting an observation
+      CHECK(loo.z[i] == Approx((y[i] - p.mean) / std::sqrt(p.var + h.nugget_var)).epsilon(1e-7));
+    }
   }
 }
 
