@@ -30,6 +30,10 @@ int main(int argc, char** argv) {
   plan->add_option("config", r.config, "calibration file (TOML)")->required();
   plan->add_option("--out", r.dir, "calibration folder")->required();
   plan->add_option("--measurements", r.measurements, "measurement file instead of the file's `measurements`");
+  std::string check_solver;
+  bool no_check = false;
+  plan->add_option("--solver", check_solver, "dem-run that checks the runs' case keys (default: next to dem-calibrate)");
+  plan->add_flag("--no-check", no_check, "do not check the case keys with the solver");
   auto* run = app.add_subcommand("run", "run the waves until a stop rule, then the confirmation runs (resumable)");
   run->add_option("dir", r.dir, "calibration folder")->required();
   auto* target = app.add_subcommand("target", "run the file's [truth] and write a synthetic measurement file");
@@ -64,6 +68,10 @@ int main(int argc, char** argv) {
   r.run.threads = threads;
   r.run.progress = !quiet;
   r.plots = !no_plots;
+  if (r.verb == "plan" && !no_check) {
+    r.check_solver = check_solver.empty() ? default_solver_path() : check_solver;
+    if (check_solver.empty() && !std::filesystem::exists(r.check_solver)) r.check_solver.clear();  // none beside
+  }
   r.slurm_options.threads = threads;
   r.slurm_options.sweep_exe = beside_self("dem-sweep");
   r.slurm_options.solver = std::filesystem::absolute(r.run.solver).string();

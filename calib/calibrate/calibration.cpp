@@ -157,6 +157,45 @@ std::vector<std::vector<double>> first_wave_points(const CalibrationConfig& c) {
   return c.design == "sobol" ? sobol(c.first_points, c.dim(), s) : latin_hypercube(c.first_points, c.dim(), s);
 }
 
+/// Runs `solver CASE --set ... --check` and returns its exit code, its output in `text`.
+int solver_check(const std::string& solver, const std::string& case_path, const Assignment& a, std::string& text) {
+  std::vector<std::string> args = {solver, case_path};
+  for (const auto& [k, v] : a) args.insert(args.end(), {"--set", k + "=" + v});
+  args.push_back("--check");
+  std::vector<char*> argv;
+  for (auto& s : args) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  int fd[2];
+  if (pipe(fd) != 0) throw RunError("cannot create a pipe for " + solver);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dup2(fd[1], 1);
+    dup2(fd[1], 2);
+    close(fd[0]);
+    close(fd[1]);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  close(fd[1]);
+  char buf[4096];
+  for (ssize_t n; (n = read(fd[0], buf, sizeof buf)) > 0;) text.append(buf, size_t(n));
+  close(fd[0]);
+  int st = 0;
+  if (pid < 0 || waitpid(pid, &st, 0) < 0) throw RunError("cannot run " + solver);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/// The solver's own check of every key a run sets (a case key dem-calibrate cannot know): the first run, and the
+/// first replicate run (it adds the seed key). Throws InputError with the solver's message when it refuses one.
+void check_settings(const std::string& solver, const CalibrationConfig& c, const std::vector<PlannedRun>& runs) {
+  for (const PlannedRun* run : {&runs.front(), &runs.back()}) {
+    std::string text;
+    const int code = solver_check(solver, c.base_case, run->set, text);
+    if (code == 2) throw InputError(c.source, "the solver refuses the settings of run " + run->run_id + ":\n" + text);
+    if (code != 0) throw RunError(solver + " --check exited with " + std::to_string(code) + ":\n" + text);
+  }
+}
+
 void plan(const CalibrateRequest& r, std::ostream& out) {
   const CalibrationConfig c = read_calibration(r.config, r.measurements);  // validates everything first
   const std::string cfg_text = folder_config_text(c);
@@ -169,6 +208,7 @@ void plan(const CalibrateRequest& r, std::ostream& out) {
     return;
   }
   const auto runs = point_runs(c, first_wave_points(c), c.replicate_points, c.replicate_seeds);
+  if (!r.check_solver.empty()) check_settings(r.check_solver, c, runs);
   fs::create_directories(r.dir);
   write_text_atomic(path_in(r.dir, "measurements.toml"), meas_text);
   plan_rows(c.base_case, runs, wave_dir(r.dir, 1), "wave 1 of " + c.source);

@@ -30,6 +30,7 @@ struct CalibrateRequest {
   std::string dir;           ///< the calibration folder (target: the folder of the truth's runs)
   std::string config;        ///< plan, target: the calibration file
   std::string measurements;  ///< plan, target: replaces the file's `measurements` key (optional)
+  std::string check_solver;  ///< plan: `dem-run --check` the first runs' settings with it first (empty: no check)
   RunOptions run;            ///< run, target: solver, -P, -T, --max-runs
   bool slurm = false;        ///< run: each wave as a SLURM array instead of the local pool
   bool submit = false;       ///< run --slurm: `sbatch --wait` each wave's script and go on

@@ -99,8 +99,9 @@ fs::path planned(const std::string& name, Env& env) {
   env.set("FAKE_DEM_MODEL", "calib");
   env.set("FAKE_DEM_NOISE", "0.01");
   env.set("FAKE_DEM_LOG", (d / "calls.log").string());
+  // --no-check: the fake solver has no --check (the real dem-run next to dem-calibrate would refuse base.toml).
   const std::string cmd = std::string(DEM_CALIBRATE) + " plan " + (d / "cal.toml").string() + " --out " +
-                          (d / "cal").string() + " > " + (d / "plan.out").string() + " 2>&1";
+                          (d / "cal").string() + " --no-check > " + (d / "plan.out").string() + " 2>&1";
   REQUIRE(WEXITSTATUS(std::system(cmd.c_str())) == 0);
   return d;
 }

@@ -346,6 +346,31 @@ TEST_CASE("plan: bad input exits with InputError and writes nothing", "[calibrat
   CHECK_THROWS_AS(calibrate_main(r, out), InputError);  // a different calibration in the same folder
 }
 
+TEST_CASE("plan: the solver's --check refuses an unknown case key before anything is written", "[calibrate][config]") {
+  CalFiles f = cal_files("plan_check");
+  // A stand-in for dem-run --check: exit 2 with dem-run's message when a --set names contact.bogus.
+  const std::string solver = test::write(f.dir / "check.sh",
+                                         "#!/bin/sh\ncase \"$*\" in *contact.bogus*) echo \"unknown key 'contact.bogus'\"; "
+                                         "exit 2;; esac\necho valid\n");
+  fs::permissions(solver, fs::perms::owner_exec, fs::perm_options::add);
+  CalibrateRequest r;
+  r.verb = "plan";
+  r.check_solver = solver;
+  r.dir = (f.dir / "out").string();
+  r.config = f.write_cal("[fixed]\n\"contact.bogus\" = 1\n" + std::string(kParam));
+  std::ostringstream out;
+  try {
+    calibrate_main(r, out);
+    FAIL("no error");
+  } catch (const InputError& e) {
+    CHECK_THAT(e.what(), Catch::Contains("cal.toml") && Catch::Contains("unknown key 'contact.bogus'"));
+  }
+  CHECK_FALSE(fs::exists(f.dir / "out"));
+  r.config = f.write_cal(kParam);
+  calibrate_main(r, out);
+  CHECK(fs::exists(f.dir / "out" / "wave1" / "manifest.csv"));
+}
+
 TEST_CASE("history matching: an arching constraint nothing has met yet rules out only the runs' neighbourhood",
           "[calibrate][history]") {
   // Wave 1 of 12 points in 4-D: none arched at an opening where the experiment arched. The runs themselves are
