@@ -32,7 +32,8 @@ int main(int argc, char** argv) {
   plan->add_option("--measurements", r.measurements, "measurement file instead of the file's `measurements`");
   std::string check_solver;
   bool no_check = false;
-  plan->add_option("--solver", check_solver, "dem-run that checks the runs' case keys (default: next to dem-calibrate)");
+  plan->add_option("--solver", check_solver,
+                   "dem-run that checks the runs' case keys (default: next to dem-calibrate)");
   plan->add_flag("--no-check", no_check, "do not check the case keys with the solver");
   auto* run = app.add_subcommand("run", "run the waves until a stop rule, then the confirmation runs (resumable)");
   run->add_option("dir", r.dir, "calibration folder")->required();

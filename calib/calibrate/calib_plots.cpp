@@ -130,7 +130,8 @@ void plot_pairs(const CalibrationState& s, int k, const std::string& base) {
       for (int col = 0; col < d; ++col) {
         const Panel pn{margin + col * (size + gap), top + row * (size + gap), size};
         if (row == col) draw_diagonal(cr, pn, c.params[row], nroy, row);
-        else if (row > col) draw_projection(cr, pn, project(nroy, Eigen::VectorXd::Zero(nroy.rows()), col, row, 1), true, 1);
+        else if (row > col)
+          draw_projection(cr, pn, project(nroy, Eigen::VectorXd::Zero(nroy.rows()), col, row, 1), true, 1);
         else draw_projection(cr, pn, project(s.uniform, I, col, row, c.cutoff), false, c.cutoff);
         if (row != col) draw_runs(cr, pn, s.runs, k, col, row);
         frame_rect(cr, pn.x, pn.y, pn.size, pn.size);
@@ -197,7 +198,8 @@ void draw_loo_panel(cairo_t* cr, const Panel& pn, const Emulator& e) {
     plot::text(cr, plot::tick_label(t, step), pn.x - 3, py(t), 1.0, 0.5);
   }
   char title[128];
-  std::snprintf(title, sizeof title, "%s: n %d, |z|<=2 %.0f %%", e.target.name().c_str(), e.n_train, 100 * e.loo_cover2);
+  std::snprintf(title, sizeof title, "%s: n %d, |z|<=2 %.0f %%", e.target.name().c_str(), e.n_train,
+                100 * e.loo_cover2);
   plot::set_font(cr, 11, true);
   plot::text(cr, title, pn.x + pn.size / 2, pn.y - 4, 0.5, 0.0);
 }
@@ -299,7 +301,8 @@ std::vector<double> ced_slices(const CalibrationState& s) {
 
 std::vector<std::string> plot_band_overlaps(const CalibrationState& s, const std::string& dir, std::string& why_not) {
   const CalibrationConfig& c = s.folder.config;
-  const int ipp = param_index(c, "friction_pp"), ir = param_index(c, "rolling_friction"), ic = param_index(c, "ced_j_m3");
+  const int ipp = param_index(c, "friction_pp"), ir = param_index(c, "rolling_friction"),
+            ic = param_index(c, "ced_j_m3");
   if (ipp < 0 || ir < 0) {
     why_not = "No overlap figures: they need parameters ending in friction_pp and rolling_friction.";
     return {};

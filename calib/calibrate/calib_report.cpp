@@ -59,17 +59,18 @@ void targets_table(const CalibrationState& s, std::ostringstream& o) {
 
 void emulator_table(const CalibrationState& s, std::ostringstream& o) {
   const EmulatorSet& last = s.sets.back();
-  o << "## Emulators (after wave " << last.wave << ")\n\nKernel " << to_string(s.folder.config.kernel)
-    << ", " << to_string(s.folder.config.mean) << " mean (GLS), hyperparameters by maximum marginal likelihood; lengths in unit-cube units "
+  o << "## Emulators (after wave " << last.wave << ")\n\nKernel " << to_string(s.folder.config.kernel) << ", "
+    << to_string(s.folder.config.mean)
+    << " mean (GLS), hyperparameters by maximum marginal likelihood; lengths in unit-cube units "
        "(parameter order as below). LOO: leave-one-out predictions; coverage = share of |z| <= 2 (nominal 95 %).\n\n"
     << "| target | runs | lengths | signal sd | nugget sd | LOO RMS | LOO coverage | max abs z |\n"
     << "|---|---|---|---|---|---|---|---|\n";
   for (const auto& e : last.ems) {
     std::string len;
     for (double l : e.gp.hyper().length) len += (len.empty() ? "" : ", ") + num(l, 3);
-    o << "| " << e.target.name() << " | " << e.n_train << " | " << len << " | " << num(std::sqrt(e.gp.hyper().signal_var))
-      << " | " << num(std::sqrt(e.gp.hyper().nugget_var)) << " | " << num(e.loo_rms) << " | "
-      << num(100 * e.loo_cover2, 3) << " % | " << num(e.loo_max_z, 3) << " |\n";
+    o << "| " << e.target.name() << " | " << e.n_train << " | " << len << " | "
+      << num(std::sqrt(e.gp.hyper().signal_var)) << " | " << num(std::sqrt(e.gp.hyper().nugget_var)) << " | "
+      << num(e.loo_rms) << " | " << num(100 * e.loo_cover2, 3) << " % | " << num(e.loo_max_z, 3) << " |\n";
   }
   o << "\n![emulator diagnostics](emulators.png)\n\n";
 }
@@ -77,8 +78,8 @@ void emulator_table(const CalibrationState& s, std::ostringstream& o) {
 void nroy_section(const CalibrationState& s, std::ostringstream& o) {
   const CalibrationConfig& c = s.folder.config;
   const NroySample& n = s.waves.back().nroy;
-  o << "## NROY space\n\nVolume: **" << num(100 * n.fraction(), 3) << " %** of the field (" << n.kept << " of " << n.drawn
-    << " uniform points in the unit cube, log axes in log space).\n\n"
+  o << "## NROY space\n\nVolume: **" << num(100 * n.fraction(), 3) << " %** of the field (" << n.kept << " of "
+    << n.drawn << " uniform points in the unit cube, log axes in log space).\n\n"
     << "| parameter | range | scale | NROY min | NROY max | share of range |\n|---|---|---|---|---|---|\n";
   for (int j = 0; j < c.dim(); ++j) {
     const CalParameter& p = c.params[j];
@@ -173,7 +174,8 @@ void masked_section(const CalibrationState& s, std::ostringstream& o) {
   o << "---|\n";
   std::vector<double> lo(c.dim(), 1), hi(c.dim(), 0);
   for (const RunPoint* r : bad) {
-    o << "| " << r->wave << " | " << r->run_id << " | " << to_string(r->record.status) << " | " << num(r->slot_width_m) << " |";
+    o << "| " << r->wave << " | " << r->run_id << " | " << to_string(r->record.status) << " | " << num(r->slot_width_m)
+      << " |";
     for (int j = 0; j < c.dim(); ++j) {
       o << " " << value_of(c.params[j], r->u[j]) << " |";
       lo[j] = std::min(lo[j], r->u[j]);
@@ -183,7 +185,8 @@ void masked_section(const CalibrationState& s, std::ostringstream& o) {
   }
   o << "\nRegion that produced them (bounding box):";
   for (int j = 0; j < c.dim(); ++j)
-    o << " " << c.params[j].name() << " [" << value_of(c.params[j], lo[j]) << ", " << value_of(c.params[j], hi[j]) << "]";
+    o << " " << c.params[j].name() << " [" << value_of(c.params[j], lo[j]) << ", " << value_of(c.params[j], hi[j])
+      << "]";
   o << "\n\n";
 }
 
@@ -222,7 +225,8 @@ void confirm_section(const CalibrationState& s, std::ostringstream& o) {
     const bool in = t.arching ? ((mean >= 0.5) == (t.z > 0.5)) : std::abs(mean - t.z) <= t.half_width;
     o << "| " << t.name() << " | " << (t.arching ? (t.z > 0.5 ? "arched" : "flowed") : num(t.z)) << " | "
       << (t.arching ? "-" : "+-" + num(t.half_width)) << " | " << num(g.mean) << " +- " << num(2 * std::sqrt(g.var))
-      << " | " << num(mean) << " | " << num(sd) << " | " << n << " | " << (n ? (in ? "yes" : "**no**") : "n/a") << " |\n";
+      << " | " << num(mean) << " | " << num(sd) << " | " << n << " | " << (n ? (in ? "yes" : "**no**") : "n/a")
+      << " |\n";
   }
   o << "\n";
 }

@@ -80,7 +80,8 @@ std::vector<PlannedRun> point_runs(const CalibrationConfig& c, const std::vector
 
 CalFolder load_folder(const std::string& dir) {
   const std::string cfg = path_in(dir, "calibration.toml");
-  if (!fs::exists(cfg)) throw InputError(dir, "not a calibration folder (run `dem-calibrate plan CONFIG --out DIR` first)");
+  if (!fs::exists(cfg))
+    throw InputError(dir, "not a calibration folder (run `dem-calibrate plan CONFIG --out DIR` first)");
   CalFolder f;
   f.dir = dir;
   f.config = read_calibration(cfg);
@@ -329,7 +330,8 @@ bool pool_runs(const CalibrateRequest& r, const Manifest& m, RunBudget& b, std::
     std::string logs;
     for (const auto& row : m.rows)
       if (fs::exists(fail_file(m.dir, row.run_id))) logs += "\n  " + log_file(m.dir, row.run_id);
-    throw RunError(m.dir + ": " + std::to_string(s.failed) + " runs failed; calling run again retries them; logs:" + logs);
+    throw RunError(m.dir + ": " + std::to_string(s.failed) +
+                   " runs failed; calling run again retries them; logs:" + logs);
   }
   if (s.busy > 0) {
     out << s.busy << " runs of " << m.dir << " are being run by another runner; call run again when it is done\n";

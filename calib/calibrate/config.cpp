@@ -282,7 +282,8 @@ void parse_output(const Reader& r, const toml::table& root, CalibrationConfig& c
   const toml::table& an = r.table_or_empty(root, "angles");
   r.check_keys(an, {"band_width", "slice", "max_speed"}, "angles");
   c.angles.band_width_diameters = r.number_in(an, "band_width", c.angles.band_width_diameters, 0.05, 20, "angles.");
-  c.angles.slice_thickness_diameters = r.number_in(an, "slice", c.angles.slice_thickness_diameters, 0.5, 100, "angles.");
+  c.angles.slice_thickness_diameters =
+      r.number_in(an, "slice", c.angles.slice_thickness_diameters, 0.5, 100, "angles.");
   c.angles.max_speed_m_s = r.number_in(an, "max_speed", c.angles.max_speed_m_s, 0, 1e300, "angles.");
   const toml::table& rp = r.table_or_empty(root, "report");
   r.check_keys(rp, {"ced_slices", "raster"}, "report");
@@ -353,8 +354,8 @@ CalibrationConfig read_calibration(const std::string& path, const std::string& m
     bool clash = c.fixed.count(reserved) > 0;
     for (const auto& p : c.params) clash |= p.key == reserved;
     for (const auto& t : c.ties) clash |= t.key == reserved;
-    if (clash) r.fail(nullptr, reserved + " is set by dem-calibrate itself (openings, replicate seeds): not a parameter, "
-                                          "tie or fixed key");
+    if (clash) r.fail(nullptr, reserved + " is set by dem-calibrate itself (openings, replicate seeds); "
+                                          "it cannot be a parameter, tie or fixed key");
   }
   parse_model(r, root, c);
   parse_output(r, root, c);

@@ -151,7 +151,8 @@ EmulatorSet fit_emulators(const std::vector<EmTarget>& targets, const std::vecto
     }
     s.ems.push_back(fit_one(t, runs, c));
   }
-  if (s.ems.empty()) throw RunError("wave " + std::to_string(upto) + ": no target has 3 usable runs; nothing to emulate");
+  if (s.ems.empty())
+    throw RunError("wave " + std::to_string(upto) + ": no target has 3 usable runs; nothing to emulate");
   return s;
 }
 
@@ -230,8 +231,8 @@ NroySample sample_nroy(const std::vector<EmulatorSet>& waves, const CalibrationC
   return s;
 }
 
-std::vector<std::vector<double>> spread_points(const Eigen::MatrixXd& pool, const std::vector<std::vector<double>>& existing,
-                                               int n) {
+std::vector<std::vector<double>> spread_points(const Eigen::MatrixXd& pool,
+                                               const std::vector<std::vector<double>>& existing, int n) {
   const int m = int(pool.rows()), d = int(pool.cols());
   auto dist2 = [&](int q, const double* p) {
     double s = 0;
@@ -262,7 +263,8 @@ std::vector<double> variance_ratios(const EmulatorSet& s, const Eigen::MatrixXd&
     }
     Eigen::VectorXd mean, var;
     e.gp.predict_many(nroy.topRows(m), mean, var);
-    const double other = e.var_seed + (e.target.arching ? c.arching_sd * c.arching_sd : e.target.var_meas + e.target.var_model);
+    const double other =
+        e.var_seed + (e.target.arching ? c.arching_sd * c.arching_sd : e.target.var_meas + e.target.var_model);
     out.push_back(var.mean() / other);
   }
   return out;

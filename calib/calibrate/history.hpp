@@ -103,8 +103,8 @@ NroySample sample_nroy(const std::vector<EmulatorSet>& waves, const CalibrationC
                        std::uint64_t seed);
 
 /// Greedy maximin: `n` rows of `pool`, each farthest from the existing points and those chosen before.
-std::vector<std::vector<double>> spread_points(const Eigen::MatrixXd& pool, const std::vector<std::vector<double>>& existing,
-                                               int n);
+std::vector<std::vector<double>> spread_points(const Eigen::MatrixXd& pool,
+                                               const std::vector<std::vector<double>>& existing, int n);
 
 /// Mean over NROY points of var_emulator / (var_seed + var_meas + var_model), per emulator; the stop rule compares
 /// the largest against stop.emulator_variance_ratio.

@@ -25,7 +25,8 @@ double term(const Emulator& e, double mean, double var, const CalibrationConfig&
   return -0.5 * ((t.z - mean) * (t.z - mean) / V + std::log(V));
 }
 
-std::vector<double> weighted_quantiles(const Eigen::VectorXd& x, const Eigen::VectorXd& w, const std::vector<double>& qs) {
+std::vector<double> weighted_quantiles(const Eigen::VectorXd& x, const Eigen::VectorXd& w,
+                                       const std::vector<double>& qs) {
   std::vector<int> idx(x.size());
   std::iota(idx.begin(), idx.end(), 0);
   std::sort(idx.begin(), idx.end(), [&](int a, int b) { return x[a] < x[b]; });
@@ -128,7 +129,8 @@ void best_point(const std::vector<EmulatorSet>& waves, const Eigen::MatrixXd& po
     p.best_u = start;
     p.best_implausibility = implausibility_of(start);
   }
-  p.best_loglik = log_likelihood(waves.back(), Eigen::Map<const Eigen::VectorXd>(p.best_u.data(), long(start.size())), c);
+  p.best_loglik =
+      log_likelihood(waves.back(), Eigen::Map<const Eigen::VectorXd>(p.best_u.data(), long(start.size())), c);
   p.best_in_nroy = p.best_implausibility <= c.cutoff;
 }
 

@@ -76,7 +76,11 @@ posterior_samples = 400
 raster = 60
 [[check]]
 name = "truth"
-set = { "contact.friction_pp" = 0.62, "contact.rolling_friction" = 0.37, "contact.ced_j_m3" = 4.5e5, "walls.aed_j_m3" = 1.4e5 }
+[check.set]
+"contact.friction_pp" = 0.62
+"contact.rolling_friction" = 0.37
+"contact.ced_j_m3" = 4.5e5
+"walls.aed_j_m3" = 1.4e5
 )";
 
 struct Env {
@@ -150,7 +154,8 @@ TEST_CASE("dem-calibrate: plan, run, status and report on the fake solver find t
   CHECK(repeated(calls(d / "calls.log")) == 0);  // every run once
 
   REQUIRE(calibrate(d, "status " + (d / "cal").string(), "status.out") == 0);
-  CHECK_THAT(text(d / "status.out"), Catch::Contains("wave 1: 42/42 runs have a run file") && Catch::Contains("finished"));
+  CHECK_THAT(text(d / "status.out"),
+             Catch::Contains("wave 1: 42/42 runs have a run file") && Catch::Contains("finished"));
 
   REQUIRE(calibrate(d, "report " + (d / "cal").string(), "report.out") == 0);
   const fs::path rep = d / "cal" / "report";
@@ -171,7 +176,8 @@ TEST_CASE("dem-calibrate: plan, run, status and report on the fake solver find t
   CHECK(s.waves.back().nroy.fraction() < 0.1);
   CHECK(s.post.best_in_nroy);
   CHECK(s.confirm_runs.size() == 3);
-  CHECK_THAT(text(rep / "report.json"), Catch::Contains("\"name\": \"truth\"") && Catch::Contains("\"in_credible\": true"));
+  CHECK_THAT(text(rep / "report.json"),
+             Catch::Contains("\"name\": \"truth\"") && Catch::Contains("\"in_credible\": true"));
 }
 
 TEST_CASE("dem-calibrate: resumes after a solver crash and after SIGKILL, never rerunning a finished run",
@@ -224,9 +230,10 @@ TEST_CASE("dem-calibrate: resumes after a solver crash and after SIGKILL, never 
 TEST_CASE("dem-calibrate target: the [truth]'s runs make a synthetic measurement file", "[calibrate][loop]") {
   Env env;
   const fs::path d = planned("target", env);
-  test::write(d / "cal.toml", std::string(kCalibration) +
-                                  "[truth]\nset = { \"contact.friction_pp\" = 0.62, \"contact.rolling_friction\" = 0.37, "
-                                  "\"contact.ced_j_m3\" = 4.5e5, \"walls.aed_j_m3\" = 1.4e5 }\nseeds = [7, 8, 9]\n");
+  test::write(d / "cal.toml",
+              std::string(kCalibration) +
+                  "[truth]\nset = { \"contact.friction_pp\" = 0.62, \"contact.rolling_friction\" = 0.37, "
+                  "\"contact.ced_j_m3\" = 4.5e5, \"walls.aed_j_m3\" = 1.4e5 }\nseeds = [7, 8, 9]\n");
   const std::string args = "target " + (d / "cal.toml").string() + " --out " + (d / "truth").string() + " --solver " +
                            FAKE_DEM_RUN + " --quiet";
   REQUIRE(calibrate(d, args, "target.out") == 0);

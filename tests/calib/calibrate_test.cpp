@@ -260,7 +260,8 @@ TEST_CASE("history matching: NROY of an analytic toy has the known area and shap
   CHECK_FALSE(in_credible_region(p, waves, vec({0.9, 0.9}), c));
 }
 
-TEST_CASE("history matching: a second wave's emulator refocuses NROY (intersection over waves)", "[calibrate][history]") {
+TEST_CASE("history matching: a second wave's emulator refocuses NROY (intersection over waves)",
+          "[calibrate][history]") {
   CalibrationConfig c = unit_field(2);
   EmTarget t1;
   t1.z = 1;
@@ -320,7 +321,8 @@ TEST_CASE("calibration file: defaults, and errors that name the file, key and al
   CHECK_THAT(err(std::string(kParam) + "[waves]\nfirst_pts = 3\n"), Catch::Contains("unknown key 'waves.first_pts'"));
   CHECK_THAT(err("[[parameter]]\nkey = \"walls.aed_j_m3\"\nrange = [0, 1e6]\nlog = true\n"),
              Catch::Contains("needs lo > 0 with log = true"));
-  CHECK_THAT(err(std::string(kParam) + "[observables]\nopenings = [0.2]\n"), Catch::Contains("0.2 m is not an opening"));
+  CHECK_THAT(err(std::string(kParam) + "[observables]\nopenings = [0.2]\n"),
+             Catch::Contains("0.2 m is not an opening"));
   CHECK_THAT(err(std::string(kParam) + "[stop]\nruns = 10\n"), Catch::Contains("stop.runs = 10 is less than wave 1"));
   CHECK_THAT(err(std::string(kParam) + "[[check]]\nname = \"x\"\nset = { \"contact.friction_pp\" = 2.0 }\n"),
              Catch::Contains("outside its range [0.3, 1]"));
@@ -349,9 +351,10 @@ TEST_CASE("plan: bad input exits with InputError and writes nothing", "[calibrat
 TEST_CASE("plan: the solver's --check refuses an unknown case key before anything is written", "[calibrate][config]") {
   CalFiles f = cal_files("plan_check");
   // A stand-in for dem-run --check: exit 2 with dem-run's message when a --set names contact.bogus.
-  const std::string solver = test::write(f.dir / "check.sh",
-                                         "#!/bin/sh\ncase \"$*\" in *contact.bogus*) echo \"unknown key 'contact.bogus'\"; "
-                                         "exit 2;; esac\necho valid\n");
+  const std::string solver =
+      test::write(f.dir / "check.sh",
+                  "#!/bin/sh\ncase \"$*\" in *contact.bogus*) echo \"unknown key 'contact.bogus'\"; "
+                  "exit 2;; esac\necho valid\n");
   fs::permissions(solver, fs::perms::owner_exec, fs::perm_options::add);
   CalibrateRequest r;
   r.verb = "plan";
