@@ -14,8 +14,17 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
 option(DD_BUILD_TESTS "Build the Catch2 test suites" ON)
 option(DD_BUILD_BENCH "Build the benchmark programs in bench/" ON)
+option(DD_BUILD_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; scripts/fuzz.sh)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(DD_BUILD_FUZZ)
+  # Every library instrumented for coverage and checked by the sanitizers; fuzz/ links libFuzzer's main.
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "DD_BUILD_FUZZ needs clang (CC=clang CXX=clang++), for libFuzzer")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 # Every CLI lands in build/ (dem-sweep finds dem-run beside itself).
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 
@@ -34,6 +43,9 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/postproc/CMakeLists.txt)
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/calib/CMakeLists.txt)
   add_subdirectory(calib)
+endif()
+if(DD_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 if(DD_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)

@@ -1,0 +1,14 @@
+// Design TOML of dem-sweep (calib/design.cpp): the calibration's sweep definition, expanded as `plan` does.
+#include "fuzz_common.hpp"
+#include "design.hpp"
+#include "errors.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::string path = dd::fuzz::input_file(data, size, "design.toml");
+  try {
+    const dd::calib::Design d = dd::calib::read_design(path);
+    if (dd::calib::expand(d).size() > 100000) return 0;
+  } catch (const dd::calib::InputError&) {
+  }
+  return 0;
+}

@@ -1,0 +1,13 @@
+// Measurement TOML of dem-iso (calib/measurements.cpp).
+#include "fuzz_common.hpp"
+#include "errors.hpp"
+#include "measurements.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::string path = dd::fuzz::input_file(data, size, "measurements.toml");
+  try {
+    (void)dd::calib::read_measurements(path);
+  } catch (const dd::calib::InputError&) {
+  }
+  return 0;
+}
