@@ -8,14 +8,14 @@ target_link_libraries(calib_tests PRIVATE dd_calib dd_test_main hdf5::hdf5)
 target_compile_definitions(calib_tests PRIVATE
   FAKE_DEM_RUN="$<TARGET_FILE:fake-dem-run>" DEM_SWEEP="$<TARGET_FILE:dem-sweep>" DEM_ANGLES="$<TARGET_FILE:dem-angles>")
 add_dependencies(calib_tests fake-dem-run dem-sweep dem-angles)
-catch_discover_tests(calib_tests)
+catch_discover_tests(calib_tests EXTRA_ARGS --warn NoTests)
 
 # End-to-end sweep with the real dem-run and the real angles (tag [e2e], label e2e; about a minute on 2 cores).
 add_executable(calib_e2e_tests e2e_sweep_test.cpp)
 target_link_libraries(calib_e2e_tests PRIVATE dd_calib dd_test_main hdf5::hdf5)
 target_compile_definitions(calib_e2e_tests PRIVATE DEM_RUN="$<TARGET_FILE:dem-run>")
 add_dependencies(calib_e2e_tests dem-run)
-catch_discover_tests(calib_e2e_tests PROPERTIES LABELS "e2e" TIMEOUT 600)
+catch_discover_tests(calib_e2e_tests EXTRA_ARGS --warn NoTests PROPERTIES LABELS "e2e" TIMEOUT 600)
 
 # Real single-node SLURM (exit 77 = skipped when slurm-wlm/munge are not installed or not root).
 add_test(NAME calib_slurm_e2e
@@ -30,4 +30,4 @@ target_link_libraries(calibrate_tests PRIVATE dd_calibrate dd_test_main)
 target_compile_definitions(calibrate_tests PRIVATE
   FAKE_DEM_RUN="$<TARGET_FILE:fake-dem-run>" DEM_CALIBRATE="$<TARGET_FILE:dem-calibrate>")
 add_dependencies(calibrate_tests fake-dem-run dem-calibrate)
-catch_discover_tests(calibrate_tests)
+catch_discover_tests(calibrate_tests EXTRA_ARGS --warn NoTests)

@@ -17,4 +17,4 @@ add_executable(dd_postproc_tests
 target_link_libraries(dd_postproc_tests PRIVATE dd_postproc dd_test_main)
 target_compile_definitions(dd_postproc_tests PRIVATE DEM_ANGLES_EXE="$<TARGET_FILE:dem-angles>")
 add_dependencies(dd_postproc_tests dem-angles)
-catch_discover_tests(dd_postproc_tests)
+catch_discover_tests(dd_postproc_tests EXTRA_ARGS --warn NoTests)

@@ -152,7 +152,7 @@ TEST_CASE("particles outside the apparatus are counted and reported, not dropped
   CHECK(count_of(slurp(dir + "/s.json"), "\"particles_outside\": 7}") == 4);
 }
 
-TEST_CASE("fits on too few points are warned about; dense ones are not", "[postproc][frame]") {
+TEST_CASE("fits on too few points are warned about, dense ones are not", "[postproc][frame]") {
   SECTION("the threshold, row by row") {
     ResultRow r;
     r.file = "f";

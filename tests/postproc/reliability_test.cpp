@@ -68,7 +68,7 @@ TEST_CASE("a batch that fails leaves none of its outputs, not even the annotated
   CHECK(dd::test::files_under(d + "/out").size() == 4);
 }
 
-TEST_CASE("damaged and truncated run files: exit 2 or a result, never a crash; --keep-going skips them",
+TEST_CASE("damaged and truncated run files: exit 2 or a result, never a crash, --keep-going skips them",
           "[postproc][reliability][corrupt]") {
   const std::string d = test::fresh_dir("rel_corrupt");
   const std::string good = slurp(small_run(d + "/good.h5"));
@@ -95,7 +95,7 @@ TEST_CASE("damaged and truncated run files: exit 2 or a result, never a crash; -
   CHECK(slurp(d + "/kg.log").find("skipped") != std::string::npos);
 }
 
-TEST_CASE("a run file on which libhdf5 crashes is bad input; --keep-going skips it",
+TEST_CASE("a run file on which libhdf5 crashes is bad input, --keep-going skips it",
           "[postproc][reliability][corrupt]") {
   const std::string d = test::fresh_dir("rel_crasher");
   REQUIRE(angles("synth-heap --radius-mm 8 --out " + d + "/heap.h5", d + "/synth.log") == 0);

@@ -28,7 +28,7 @@ target_compile_definitions(solver_tests PRIVATE DEM_RUN_EXE="$<TARGET_FILE:dem-r
 add_dependencies(solver_tests dem-run dem-import-liggghts)
 # Passive waiting: CTest runs suites side by side on few cores, where spinning OpenMP threads starve each other.
 # A time limit, so that a barrier that hangs fails its test instead of holding CI.
-catch_discover_tests(solver_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" TIMEOUT 600)
+catch_discover_tests(solver_tests EXTRA_ARGS --warn NoTests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE" TIMEOUT 600)
 # The [threads] cases again with the waiting left at its default: the solver's own spinning barrier in the time step
 # (sim/team_barrier.hpp; PASSIVE above selects the OpenMP barrier there).
 add_test(NAME solver_threads_spin_barrier COMMAND solver_tests "[threads]")

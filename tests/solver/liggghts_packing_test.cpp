@@ -178,7 +178,8 @@ TEST_CASE("dem-import-liggghts --packing-out refuses dumps that do not fit the c
   CHECK(fs::exists(pack));
 }
 
-TEST_CASE("--frame-offset moves the run import's snapshots; --packing-out takes the deck's settled dump",
+TEST_CASE("dem-import-liggghts: --frame-offset moves the run import's snapshots, "
+          "--packing-out takes the deck's settled dump",
           "[liggghts][packing]") {
   const dd::CaseConfig c = dd::load_case(kSmallCase);
   const fs::path dir = fresh_dir("deck");

@@ -159,7 +159,7 @@ TEST_CASE("LIGGGHTS export on a full disk leaves no half deck", "[reliability][f
   CHECK(dd::test::files_under((d / "deck").string()).size() == res.files.size());
 }
 
-TEST_CASE("checkpoints carry a version and a checksum; damage is a one-line error, never a crash",
+TEST_CASE("checkpoints carry a version and a checksum, damage is a one-line error, never a crash",
           "[reliability][checkpoint]") {
   const fs::path d = fresh_dir("checkpoint");
   const std::string out = (d / "run.h5").string(), ckpt = out + ".ckpt";
