@@ -270,7 +270,7 @@ SweepSummary run_sweep(const Manifest& m, const RunOptions& o) {
     if (o.progress) {
       const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const double eta = el / done * (static_cast<double>(todo.size()) - done);
-      std::fprintf(stderr, "[%d/%d] %d ok, %d unstable, %d failed this session; %d skipped; ETA %.0f s\n",
+      std::fprintf(stderr, "[%d/%d] %d ok, %d unstable, %d failed in this invocation; %d skipped; ETA %.0f s\n",
                    s.skipped + done, s.total, s.ok, s.unstable, s.failed, s.skipped, eta);
     }
   }

@@ -98,7 +98,7 @@ int main(int argc, char** argv) {
       std::printf("%zu runs planned in %s/manifest.csv\n", m.rows.size(), o.dir.c_str());
     } else if (*run_cmd) {
       const SweepSummary s = run_sweep(read_manifest(o.dir), run_options(o));
-      std::printf("%d/%d runs have a run file; this session: %d ok, %d unstable, %d failed; %d not started\n",
+      std::printf("%d/%d runs have a run file; this invocation: %d ok, %d unstable, %d failed; %d not started\n",
                   s.skipped + s.ok + s.unstable, s.total, s.ok, s.unstable, s.failed, s.remaining);
       if (s.busy) std::printf("%d runs left to another runner (their rows were locked)\n", s.busy);
       return s.failed ? 1 : 0;
