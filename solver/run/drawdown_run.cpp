@@ -212,8 +212,8 @@ class Runner {
 
   /// The stop criterion at a load-cell sample (docs/case-file.md, "End of the run"): the particles' translational
   /// kinetic energy per mass has stayed below stop.ke_per_mass_j_kg at every sample for stop.hold_time_s, and the
-  /// upper box lost less than stop.mass_rate_fraction_per_s of its initial mass per second over that time. A window whose mass
-  /// rate is too high starts again from this sample.
+  /// upper box lost less than stop.mass_rate_fraction_per_s of its initial mass per second over that time. A window
+  /// whose mass rate is too high starts again from this sample.
   bool discharge_ended(double t) {
     const auto& sp = c_.stop;
     // Translational only: no rolling model resists spin about a contact normal, so a few particles lying alone or
