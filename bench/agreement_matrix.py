@@ -8,12 +8,16 @@ Flow states (fixed before the matrix was measured): "arch" when the mass loss is
 file's own criterion, output.arching_mass_fraction), "partial" when more left but the upper box still holds at
 least 40 % of the fill, "flow" otherwise. Means of the retained mass are given over all runs and over the
 flowing runs; arching probabilities (arch or partial) with Wilson 95 % intervals. A difference counts as beyond
-the scatter when it exceeds two standard errors (Welch). Needs python3-h5py and python3-numpy."""
+the scatter when it exceeds two standard errors (Welch). Arching probabilities differ beyond the scatter when
+Fisher's exact test (two-sided) gives p < 0.05; the difference is given with Newcombe's hybrid score 95 %
+interval (Newcombe, Statistics in Medicine 17 (1998) 873-890, method 10). Needs python3-h5py, python3-numpy and
+python3-scipy."""
 import math
 import statistics
 import sys
 
 import h5py
+from scipy.stats import fisher_exact
 
 COLUMNS = ["case", "point", "variant", "seed", "threads", "mass_initial_kg", "retained_kg", "mass_loss_kg",
            "rate_end_kg_s", "rate_flow_kg_s", "state", "wall_s", "cpu_s", "commit"]
@@ -60,6 +64,29 @@ def wilson(k, n, z=1.96):
     return (max(0.0, c - h), min(1.0, c + h))
 
 
+def arch_difference(k, n, k_ref, n_ref):
+    """P(arch) ours - reference: the difference, Newcombe's 95 % interval, Fisher's two-sided p."""
+    if n == 0 or n_ref == 0:
+        return None
+    l1, u1 = wilson(k, n)
+    l2, u2 = wilson(k_ref, n_ref)
+    p1, p2 = k / n, k_ref / n_ref
+    d = p1 - p2
+    lo = d - math.sqrt((p1 - l1) ** 2 + (u2 - p2) ** 2)
+    hi = d + math.sqrt((u1 - p1) ** 2 + (p2 - l2) ** 2)
+    _, pv = fisher_exact([[k, n - k], [k_ref, n_ref - k_ref]])
+    return d, lo, hi, pv
+
+
+def arch_text(rs, ref):
+    if not ref or rs is ref:
+        return "-"
+    k = sum(r["state"] != "flow" for r in rs)
+    kr = sum(r["state"] != "flow" for r in ref)
+    d, lo, hi, pv = arch_difference(k, len(rs), kr, len(ref))
+    return "%+.2f [%+.2f, %+.2f] p=%.2f%s" % (d, lo, hi, pv, " *" if pv < 0.05 else "")
+
+
 def mean_sd(v):
     if not v:
         return (float("nan"), float("nan"))
@@ -85,10 +112,11 @@ def summary(path):
     print("Per point and solver: n runs; states flow/partial/arch; P(arch) = (partial + arch)/n with its Wilson 95 %")
     print("interval; retained mass in the upper box at the end, kg, over all runs and over the flowing runs; the mean")
     print("discharge rate 0.05-0.55 s after opening over the flowing runs, kg/s; diff = ours - LIGGGHTS (over all")
-    print("runs, or over the flowing runs) with its standard error (Welch), * where |diff| > 2 s.e.")
-    print("%-14s %-16s %2s %-7s %-17s %-15s %-19s %-15s %-19s %-15s %-19s %s" % (
+    print("runs, or over the flowing runs) with its standard error (Welch), * where |diff| > 2 s.e.; P(arch) ours -")
+    print("LIGGGHTS with Newcombe's 95 % interval and Fisher's exact p, * where p < 0.05.")
+    print("%-14s %-16s %2s %-7s %-17s %-15s %-19s %-15s %-19s %-15s %-19s %-32s %s" % (
         "point", "variant", "n", "f/p/a", "P(arch) [95 %]", "retained all", "diff all +- se", "retained flow",
-        "diff +- se kg", "rate flow", "diff +- se kg/s", "cpu s"))
+        "diff +- se kg", "rate flow", "diff +- se kg/s", "P(arch) diff [95 %], Fisher p", "cpu s"))
 
     def diff(fl, ref):
         if len(ref) < 2 or len(fl) < 2:
@@ -118,9 +146,10 @@ def summary(path):
             dq = diff(flow_of(rs, "rate_flow_kg_s"), flow_of(ref, "rate_flow_kg_s")) if v != "liggghts" else "-"
             cpus = [float(r["cpu_s"]) for r in rs if r.get("cpu_s", "-") != "-"]
             wall = statistics.median(cpus) if cpus else float("nan")
-            print("%-14s %-16s %2d %d/%d/%-3d %.2f [%.2f,%.2f] %.3f+-%-9.3f %-19s %.3f+-%-9.3f %-19s %.3f+-%-9.3f %-19s %.0f"
+            print("%-14s %-16s %2d %d/%d/%-3d %.2f [%.2f,%.2f] %.3f+-%-9.3f %-19s %.3f+-%-9.3f %-19s %.3f+-%-9.3f %-19s"
+                  " %-32s %.0f"
                   % (point, v, n, cnt["flow"], cnt["partial"], cnt["arch"], k / n, lo, hi, ma, sa, da, mf, sf, dm, mq,
-                     sq, dq, wall))
+                     sq, dq, arch_text(rs, ref), wall))
         print()
     cpu = [float(r["cpu_s"]) for r in rows if r.get("cpu_s", "-") != "-"]
     print("runs %d; CPU time of the %d runs that recorded it: %.2f core-hours (1 thread / 1 rank each); the last"
@@ -134,12 +163,14 @@ def markdown(path):
     by = {}
     for r in rows:
         by.setdefault(r["point"], {}).setdefault(r["variant"], []).append(r)
-    print("| point | solver | n | flow/partial/arch | P(arch) [95 %] | retained kg, mean +- sd | minus LIGGGHTS +- s.e. |"
-          " rate kg/s (flowing) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| point | solver | n | flow/partial/arch | P(arch) [95 %] | P(arch) minus LIGGGHTS [95 %], Fisher p |"
+          " retained kg, mean +- sd | minus LIGGGHTS +- s.e. | rate kg/s (flowing, n) | minus LIGGGHTS +- s.e. |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for point in sorted(by, key=lambda p: (float(p.split("_")[0][3:]), float(p.split("_")[1][3:-1]))):
         vs = by[point]
-        ref = [float(r["retained_kg"]) for r in vs.get("liggghts", [])]
+        ref_rows = vs.get("liggghts", [])
+        ref = [float(r["retained_kg"]) for r in ref_rows]
+        ref_q = [float(r["rate_flow_kg_s"]) for r in ref_rows if r["state"] == "flow"]
         for v in ["liggghts"] + sorted(x for x in vs if x != "liggghts"):
             if v not in vs:
                 continue
@@ -156,9 +187,16 @@ def markdown(path):
                 d = "%+.3f +- %.3f%s" % (dd, se, " *" if abs(dd) > 2 * se else "")
             q = [float(r["rate_flow_kg_s"]) for r in rs if r["state"] == "flow"]
             qs = "%.3f (%d)" % (statistics.mean(q), len(q)) if q else "-"
+            dq = "-"
+            if v != "liggghts" and len(ref_q) >= 2 and len(q) >= 2:
+                dd = statistics.mean(q) - statistics.mean(ref_q)
+                se = math.sqrt(statistics.variance(q) / len(q) + statistics.variance(ref_q) / len(ref_q))
+                dq = "%+.3f +- %.3f%s" % (dd, se, " *" if abs(dd) > 2 * se else "")
             sds = "%.3f" % sd if len(ret) > 1 else "-"
-            print("| %s | %s | %d | %d/%d/%d | %.2f [%.2f, %.2f] | %.3f +- %s | %s | %s |" % (
-                point.replace("_", " "), v, len(rs), cnt[0], cnt[1], cnt[2], k / len(rs), lo, hi, m, sds, d, qs))
+            ad = arch_text(rs, ref_rows) if v != "liggghts" else "-"
+            print("| %s | %s | %d | %d/%d/%d | %.2f [%.2f, %.2f] | %s | %.3f +- %s | %s | %s | %s |" % (
+                point.replace("_", " "), v, len(rs), cnt[0], cnt[1], cnt[2], k / len(rs), lo, hi, ad, m, sds, d, qs,
+                dq))
 
 
 if __name__ == "__main__":
