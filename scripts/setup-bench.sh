@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Everything scripts/setup.sh installs and builds, plus what only the benchmarks need: Debian's LIGGGHTS 3.8
-# (the peer solver, with Open MPI) matplotlib for the growth plot and scipy for the matrix's exact tests. The toolkit itself never uses them.
+# (the peer solver, with Open MPI), matplotlib for the growth plot and scipy for the agreement matrix's exact
+# tests. The toolkit itself never uses them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
