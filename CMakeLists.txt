@@ -14,11 +14,11 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
 option(DD_BUILD_TESTS "Build the Catch2 test suites" ON)
 option(DD_BUILD_BENCH "Build the benchmark programs in bench/" ON)
-option(DD_BUILD_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; scripts/fuzz.sh)" OFF)
+option(DD_BUILD_FUZZ "Build the libFuzzer targets in tests/fuzz/ (clang only; scripts/fuzz.sh)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(DD_BUILD_FUZZ)
-  # Every library instrumented for coverage and checked by the sanitizers; fuzz/ links libFuzzer's main.
+  # Every library instrumented for coverage and checked by the sanitizers; tests/fuzz/ links libFuzzer's main.
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "DD_BUILD_FUZZ needs clang (CC=clang CXX=clang++), for libFuzzer")
   endif()
@@ -45,7 +45,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/calib/CMakeLists.txt)
   add_subdirectory(calib)
 endif()
 if(DD_BUILD_FUZZ)
-  add_subdirectory(fuzz)
+  add_subdirectory(tests/fuzz)
 endif()
 if(DD_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)

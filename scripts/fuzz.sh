@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets (fuzz/, -DDD_BUILD_FUZZ=ON with Debian's clang) and runs each for MINUTES minutes
+# Builds the libFuzzer targets (tests/fuzz/, -DDD_BUILD_FUZZ=ON with Debian's clang) and runs each for MINUTES minutes
 # (default 10), seeded from the repository's own files; prints each fuzzer's executions, coverage and findings.
 #   bash scripts/fuzz.sh [MINUTES] [TARGET ...]     # e.g. bash scripts/fuzz.sh 1 case_toml run_file
 # Needs: apt-get install -y clang libclang-rt-14-dev libomp-dev (plus the build's own packages, scripts/setup.sh).
