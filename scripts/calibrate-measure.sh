@@ -64,13 +64,13 @@ PIDFILE=$D/measure.pid
 LOG=$D/measure.log
 STEPS=$RESULTS_DIR/steps.csv
 SUMMARY=$RESULTS_DIR/summary.csv
-mkdir -p "$D" "$RESULTS_DIR"
+case "$verb" in start | run | report) mkdir -p "$D" "$RESULTS_DIR" ;; esac
 
 solver_opt=()
 [ -n "$SOLVER" ] && solver_opt=(--solver "$SOLVER")
 check_opt=()
 [ "$NO_CHECK" = 1 ] && check_opt=(--no-check)
-log() { echo "$(date -u +%FT%TZ) $*" >> "$LOG"; }
+log() { if [ -d "$D" ]; then echo "$(date -u +%FT%TZ) $*" >> "$LOG"; fi; }
 running() { [ -f "$PIDFILE" ] && kill -0 "$(cat "$PIDFILE")" 2> /dev/null; }
 is_done() { [ -f "$STEPS" ] && cut -d, -f1 "$STEPS" | grep -qx "$1"; }
 commit_id() { git -C "$ROOT" rev-parse --short HEAD; }
