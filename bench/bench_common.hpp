@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "run/settled_bed.hpp"
+#include "solver/run/settled_bed.hpp"
 
 namespace dd::bench {
 

@@ -23,9 +23,9 @@
 
 #include <CLI/CLI.hpp>
 
-#include "bench_common.hpp"
-#include "core_latency.hpp"
-#include "sim/team_barrier.hpp"
+#include "bench/bench_common.hpp"
+#include "bench/core_latency.hpp"
+#include "solver/sim/team_barrier.hpp"
 
 namespace {
 

@@ -25,8 +25,8 @@
 
 #include <CLI/CLI.hpp>
 
-#include "bench_common.hpp"
-#include "core_latency.hpp"
+#include "bench/bench_common.hpp"
+#include "bench/core_latency.hpp"
 
 namespace {
 

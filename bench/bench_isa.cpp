@@ -11,8 +11,8 @@
 #include <cstring>
 #include <vector>
 
-#include "contact/contact_batch.hpp"
-#include "bench_common.hpp"
+#include "bench/bench_common.hpp"
+#include "solver/contact/contact_batch.hpp"
 
 using dd::bench::median;
 

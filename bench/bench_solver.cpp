@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "bench_common.hpp"
+#include "bench/bench_common.hpp"
 
 namespace {
 

@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "case/case_file.hpp"
-#include "run/setup.hpp"
-#include "sim/insertion.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/run/setup.hpp"
+#include "solver/sim/insertion.hpp"
 
 int main(int argc, char** argv) {
   if (argc < 4) {

@@ -5,12 +5,17 @@ if(NOT TARGET CLI11::CLI11 OR NOT TARGET tomlplusplus::tomlplusplus)
   message(FATAL_ERROR "calib needs CLI11 (libcli11-dev) and toml++ (libtomlplusplus-dev)")
 endif()
 
+# One folder per stage, in data-flow order (docs/architecture.md): the results table and the experiment, sweeps
+# of dem-run, response surfaces and bands, plots and reports, the discrepancy loop.
 add_library(dd_calib STATIC
-  csv.cpp results_table.cpp measurements.cpp surface.cpp raster.cpp iso.cpp report.cpp
-  contour.cpp plot_canvas.cpp plot.cpp ced_bounds.cpp
-  sampling.cpp design.cpp manifest.cpp runner.cpp collect.cpp angles_bridge.cpp slurm.cpp bounds_sweep.cpp results_h5.cpp
-  diagnose.cpp diagnose_config.cpp diagnose_report.cpp diagnose_synth.cpp)
-target_include_directories(dd_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  table/csv.cpp table/results_table.cpp table/results_h5.cpp table/measurements.cpp table/angles_bridge.cpp
+  sweep/sampling.cpp sweep/design.cpp sweep/manifest.cpp sweep/runner.cpp sweep/collect.cpp sweep/slurm.cpp
+  sweep/ced_bounds.cpp sweep/bounds_sweep.cpp
+  surface/surface.cpp surface/raster.cpp surface/contour.cpp surface/iso.cpp
+  plot/plot_canvas.cpp plot/plot.cpp plot/report.cpp
+  diagnose/diagnose.cpp diagnose/diagnose_config.cpp diagnose/diagnose_report.cpp diagnose/diagnose_synth.cpp)
+# Includes name the path from the repository root: "calib/sweep/design.hpp".
+target_include_directories(dd_calib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dd_calib
   PUBLIC Eigen3::Eigen
   PUBLIC PkgConfig::CAIRO

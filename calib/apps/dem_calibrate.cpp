@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <iostream>
 
-#include "calibration.hpp"
-#include "errors.hpp"
+#include "calib/calibrate/calibration.hpp"
+#include "calib/errors.hpp"
 
 namespace {
 

@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <iostream>
 
-#include "diagnose.hpp"
-#include "errors.hpp"
+#include "calib/diagnose/diagnose.hpp"
+#include "calib/errors.hpp"
 
 int main(int argc, char** argv) {
   using namespace dd::calib;

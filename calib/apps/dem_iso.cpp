@@ -3,12 +3,12 @@
 #include <cstdio>
 #include <iostream>
 
-#include "errors.hpp"
-#include "iso.hpp"
-#include "measurements.hpp"
-#include "plot.hpp"
-#include "report.hpp"
-#include "results_table.hpp"
+#include "calib/errors.hpp"
+#include "calib/plot/plot.hpp"
+#include "calib/plot/report.hpp"
+#include "calib/surface/iso.hpp"
+#include "calib/table/measurements.hpp"
+#include "calib/table/results_table.hpp"
 
 namespace {
 

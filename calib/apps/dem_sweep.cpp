@@ -5,13 +5,13 @@
 #include <filesystem>
 #include <iostream>
 
-#include "bounds_sweep.hpp"
-#include "collect.hpp"
-#include "design.hpp"
-#include "errors.hpp"
-#include "manifest.hpp"
-#include "runner.hpp"
-#include "slurm.hpp"
+#include "calib/errors.hpp"
+#include "calib/sweep/bounds_sweep.hpp"
+#include "calib/sweep/collect.hpp"
+#include "calib/sweep/design.hpp"
+#include "calib/sweep/manifest.hpp"
+#include "calib/sweep/runner.hpp"
+#include "calib/sweep/slurm.hpp"
 
 namespace {
 

@@ -4,7 +4,6 @@ pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
 
 add_library(dd_calibrate STATIC
   gp.cpp config.cpp history.cpp posterior.cpp calibration.cpp calib_report.cpp calib_plots.cpp)
-target_include_directories(dd_calibrate PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # Serial Eigen: a resumed calibration re-derives its emulators and must get the same bits whatever OMP_NUM_THREADS.
 target_compile_definitions(dd_calibrate PRIVATE EIGEN_DONT_PARALLELIZE)
 target_link_libraries(dd_calibrate

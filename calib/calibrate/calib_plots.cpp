@@ -4,12 +4,12 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "calib_report.hpp"
-#include "calibration.hpp"
-#include "iso.hpp"
-#include "plot.hpp"
-#include "plot_canvas.hpp"
-#include "raster.hpp"
+#include "calib/calibrate/calib_report.hpp"
+#include "calib/calibrate/calibration.hpp"
+#include "calib/plot/plot.hpp"
+#include "calib/plot/plot_canvas.hpp"
+#include "calib/surface/iso.hpp"
+#include "calib/surface/raster.hpp"
 
 namespace dd::calib {
 

@@ -1,5 +1,5 @@
 // report.md and report.json of a calibration folder (docs/calibrate.md "Report").
-#include "calib_report.hpp"
+#include "calib/calibrate/calib_report.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,8 +8,8 @@
 #include <set>
 #include <sstream>
 
-#include "calibration.hpp"
-#include "text_out.hpp"
+#include "calib/calibrate/calibration.hpp"
+#include "calib/table/text_out.hpp"
 
 namespace dd::calib {
 

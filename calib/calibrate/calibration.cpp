@@ -1,7 +1,7 @@
 // dem-calibrate's folder, plan and run loop (docs/calibrate.md). Each wave is an ordinary dem-sweep folder planned
 // once (its manifest is never rewritten), so a resumed call skips every finished run and re-derives the same
 // emulators and decisions from the same run files.
-#include "calibration.hpp"
+#include "calib/calibrate/calibration.hpp"
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -17,12 +17,12 @@
 #include <sstream>
 #include <toml++/toml.h>
 
-#include "calib_report.hpp"
-#include "collect.hpp"
-#include "iso.hpp"
-#include "errors.hpp"
-#include "sampling.hpp"
-#include "text_out.hpp"
+#include "calib/calibrate/calib_report.hpp"
+#include "calib/errors.hpp"
+#include "calib/surface/iso.hpp"
+#include "calib/sweep/collect.hpp"
+#include "calib/sweep/sampling.hpp"
+#include "calib/table/text_out.hpp"
 
 namespace dd::calib {
 

@@ -13,12 +13,12 @@
 #include <string>
 #include <vector>
 
-#include "config.hpp"
-#include "history.hpp"
-#include "manifest.hpp"
-#include "posterior.hpp"
-#include "runner.hpp"
-#include "slurm.hpp"
+#include "calib/calibrate/config.hpp"
+#include "calib/calibrate/history.hpp"
+#include "calib/calibrate/posterior.hpp"
+#include "calib/sweep/manifest.hpp"
+#include "calib/sweep/runner.hpp"
+#include "calib/sweep/slurm.hpp"
 
 namespace dd::calib {
 

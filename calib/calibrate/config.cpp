@@ -1,5 +1,5 @@
 // Calibration file (docs/calibrate.md "Calibration file"): parsed whole and validated before anything is written.
-#include "config.hpp"
+#include "calib/calibrate/config.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -7,8 +7,8 @@
 #include <set>
 #include <toml++/toml.h>
 
-#include "design.hpp"
-#include "errors.hpp"
+#include "calib/errors.hpp"
+#include "calib/sweep/design.hpp"
 
 namespace dd::calib {
 

@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "angles_bridge.hpp"
-#include "gp.hpp"
-#include "measurements.hpp"
+#include "calib/calibrate/gp.hpp"
+#include "calib/table/angles_bridge.hpp"
+#include "calib/table/measurements.hpp"
 
 namespace dd::calib {
 

@@ -1,4 +1,4 @@
-#include "gp.hpp"
+#include "calib/calibrate/gp.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <nlopt.hpp>
 #include <random>
 
-#include "errors.hpp"
+#include "calib/errors.hpp"
 
 namespace dd::calib {
 

@@ -1,4 +1,4 @@
-#include "history.hpp"
+#include "calib/calibrate/history.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,9 +7,9 @@
 #include <map>
 #include <random>
 
-#include "design.hpp"
-#include "errors.hpp"
-#include "iso.hpp"
+#include "calib/errors.hpp"
+#include "calib/surface/iso.hpp"
+#include "calib/sweep/design.hpp"
 
 namespace dd::calib {
 

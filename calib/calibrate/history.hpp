@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "config.hpp"
-#include "gp.hpp"
-#include "measurements.hpp"
-#include "results_table.hpp"
+#include "calib/calibrate/config.hpp"
+#include "calib/calibrate/gp.hpp"
+#include "calib/table/measurements.hpp"
+#include "calib/table/results_table.hpp"
 
 namespace dd::calib {
 

@@ -1,4 +1,4 @@
-#include "posterior.hpp"
+#include "calib/calibrate/posterior.hpp"
 
 #include <algorithm>
 #include <cmath>

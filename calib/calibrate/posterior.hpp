@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "history.hpp"
+#include "calib/calibrate/history.hpp"
 
 namespace dd::calib {
 

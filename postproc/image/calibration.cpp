@@ -8,9 +8,9 @@
 #include <toml++/toml.h>
 
 #include "postproc/errors.hpp"
+#include "postproc/io/atomic_write.hpp"
 #include "solver/core/errors.hpp"
 #include "solver/io/safe_file.hpp"
-#include "postproc/io/atomic_write.hpp"
 
 namespace dd::postproc {
 

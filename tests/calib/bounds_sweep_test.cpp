@@ -7,10 +7,10 @@
 #include <fstream>
 #include <string>
 
-#include "angles_bridge.hpp"
-#include "bounds_sweep.hpp"
-#include "errors.hpp"
-#include "test_files.hpp"
+#include "calib/errors.hpp"
+#include "calib/sweep/bounds_sweep.hpp"
+#include "calib/table/angles_bridge.hpp"
+#include "tests/calib/test_files.hpp"
 
 using namespace dd::calib;
 namespace fs = std::filesystem;

@@ -14,9 +14,9 @@
 #include <sstream>
 #include <thread>
 
-#include "calibration.hpp"
-#include "measurements.hpp"
-#include "test_files.hpp"
+#include "calib/calibrate/calibration.hpp"
+#include "calib/table/measurements.hpp"
+#include "tests/calib/test_files.hpp"
 
 using namespace dd::calib;
 namespace fs = std::filesystem;

@@ -6,14 +6,14 @@
 #include <filesystem>
 #include <random>
 
-#include "calibration.hpp"
-#include "config.hpp"
-#include "errors.hpp"
-#include "gp.hpp"
-#include "history.hpp"
-#include "posterior.hpp"
-#include "sampling.hpp"
-#include "test_files.hpp"
+#include "calib/calibrate/calibration.hpp"
+#include "calib/calibrate/config.hpp"
+#include "calib/calibrate/gp.hpp"
+#include "calib/calibrate/history.hpp"
+#include "calib/calibrate/posterior.hpp"
+#include "calib/errors.hpp"
+#include "calib/sweep/sampling.hpp"
+#include "tests/calib/test_files.hpp"
 
 using namespace dd::calib;
 namespace fs = std::filesystem;

@@ -1,8 +1,8 @@
 // CED limits by bisection against an analytic flow criterion with known thresholds.
 #include <catch2/catch.hpp>
 
-#include "ced_bounds.hpp"
-#include "errors.hpp"
+#include "calib/errors.hpp"
+#include "calib/sweep/ced_bounds.hpp"
 
 using namespace dd::calib;
 

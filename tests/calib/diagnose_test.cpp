@@ -6,11 +6,11 @@
 #include <fstream>
 #include <map>
 
-#include "collect.hpp"
-#include "diagnose.hpp"
-#include "errors.hpp"
-#include "test_files.hpp"
-#include "measurements.hpp"
+#include "calib/diagnose/diagnose.hpp"
+#include "calib/errors.hpp"
+#include "calib/sweep/collect.hpp"
+#include "calib/table/measurements.hpp"
+#include "tests/calib/test_files.hpp"
 
 using namespace dd::calib;
 namespace fs = std::filesystem;

@@ -17,10 +17,10 @@
 #include <map>
 #include <sstream>
 
-#include "collect.hpp"
-#include "design.hpp"
-#include "manifest.hpp"
-#include "runner.hpp"
+#include "calib/sweep/collect.hpp"
+#include "calib/sweep/design.hpp"
+#include "calib/sweep/manifest.hpp"
+#include "calib/sweep/runner.hpp"
 
 using namespace dd::calib;
 namespace fs = std::filesystem;

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <random>
 
-#include "iso.hpp"
-#include "iso_test_util.hpp"
-#include "surface.hpp"
+#include "calib/surface/iso.hpp"
+#include "calib/surface/surface.hpp"
+#include "tests/calib/iso_test_util.hpp"
 
 using namespace dd::calib;
 using namespace dd::calib::test;

@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "measurements.hpp"
-#include "results_table.hpp"
+#include "calib/table/measurements.hpp"
+#include "calib/table/results_table.hpp"
 
 namespace dd::calib::test {
 

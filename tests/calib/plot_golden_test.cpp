@@ -9,9 +9,9 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "iso.hpp"
-#include "plot.hpp"
-#include "report.hpp"
+#include "calib/plot/plot.hpp"
+#include "calib/plot/report.hpp"
+#include "calib/surface/iso.hpp"
 
 using namespace dd::calib;
 namespace fs = std::filesystem;

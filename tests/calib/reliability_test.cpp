@@ -15,18 +15,18 @@
 #include <limits>
 #include <thread>
 
-#include "../fault_injection.hpp"
-#include "collect.hpp"
-#include "csv.hpp"
-#include "design.hpp"
-#include "errors.hpp"
-#include "manifest.hpp"
-#include "measurements.hpp"
-#include "plot_canvas.hpp"
-#include "results_table.hpp"
-#include "runner.hpp"
-#include "slurm.hpp"
-#include "test_files.hpp"
+#include "calib/errors.hpp"
+#include "calib/plot/plot_canvas.hpp"
+#include "calib/sweep/collect.hpp"
+#include "calib/sweep/design.hpp"
+#include "calib/sweep/manifest.hpp"
+#include "calib/sweep/runner.hpp"
+#include "calib/sweep/slurm.hpp"
+#include "calib/table/csv.hpp"
+#include "calib/table/measurements.hpp"
+#include "calib/table/results_table.hpp"
+#include "tests/calib/test_files.hpp"
+#include "tests/fault_injection.hpp"
 
 using namespace dd::calib;
 namespace fs = std::filesystem;

@@ -9,14 +9,14 @@
 #include <set>
 #include <sstream>
 
-#include "collect.hpp"
-#include "design.hpp"
-#include "errors.hpp"
-#include "test_files.hpp"
-#include "manifest.hpp"
-#include "runner.hpp"
-#include "sampling.hpp"
-#include "slurm.hpp"
+#include "calib/errors.hpp"
+#include "calib/sweep/collect.hpp"
+#include "calib/sweep/design.hpp"
+#include "calib/sweep/manifest.hpp"
+#include "calib/sweep/runner.hpp"
+#include "calib/sweep/sampling.hpp"
+#include "calib/sweep/slurm.hpp"
+#include "tests/calib/test_files.hpp"
 
 using namespace dd::calib;
 namespace fs = std::filesystem;

@@ -1,8 +1,8 @@
 // Case TOML (solver/case/case_file.cpp) and the resource guards on what parses.
-#include "fuzz_common.hpp"
-#include "case/case_file.hpp"
-#include "core/errors.hpp"
-#include "run/setup.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/run/setup.hpp"
+#include "tests/fuzz/fuzz_common.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

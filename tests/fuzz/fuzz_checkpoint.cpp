@@ -8,12 +8,12 @@
 #include <filesystem>
 #include <sstream>
 
-#include "fuzz_common.hpp"
-#include "case/case_file.hpp"
-#include "core/errors.hpp"
-#include "io/binary_stream.hpp"
-#include "io/safe_file.hpp"
-#include "run/drawdown_run.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/binary_stream.hpp"
+#include "solver/io/safe_file.hpp"
+#include "solver/run/drawdown_run.hpp"
+#include "tests/fuzz/fuzz_common.hpp"
 
 namespace {
 

@@ -1,7 +1,7 @@
-// Design TOML of dem-sweep (calib/design.cpp): the calibration's sweep definition, expanded as `plan` does.
-#include "fuzz_common.hpp"
-#include "design.hpp"
-#include "errors.hpp"
+// Design TOML of dem-sweep (calib/sweep/design.cpp): the calibration's sweep definition, expanded as `plan` does.
+#include "calib/errors.hpp"
+#include "calib/sweep/design.hpp"
+#include "tests/fuzz/fuzz_common.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string path = dd::fuzz::input_file(data, size, "design.toml");

@@ -1,10 +1,10 @@
 // LIGGGHTS dumps: the dem-angles reader (postproc/io/liggghts_dump.cpp) and the importer's (solver/io/
 // liggghts_import.cpp, both column sets), and the importer's mass file reader on the same bytes.
-#include "fuzz_common.hpp"
-#include "core/errors.hpp"
-#include "io/liggghts_import.hpp"
 #include "postproc/errors.hpp"
 #include "postproc/io/liggghts_dump.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/liggghts_import.hpp"
+#include "tests/fuzz/fuzz_common.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string path = dd::fuzz::input_file(data, size, "frame.dump");

@@ -9,7 +9,7 @@
 #include "postproc/image/image_io.hpp"
 #include "postproc/image/photo_profiles.hpp"
 #include "postproc/image/synthetic_photo.hpp"
-#include "test_helpers.hpp"
+#include "tests/postproc/test_helpers.hpp"
 
 using namespace dd::postproc;
 

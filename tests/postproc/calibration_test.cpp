@@ -2,7 +2,7 @@
 
 #include "postproc/errors.hpp"
 #include "postproc/image/calibration.hpp"
-#include "test_helpers.hpp"
+#include "tests/postproc/test_helpers.hpp"
 
 using namespace dd::postproc;
 

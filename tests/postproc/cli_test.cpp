@@ -7,7 +7,7 @@
 #include "postproc/image/calibration.hpp"
 #include "postproc/image/image_io.hpp"
 #include "postproc/image/synthetic_photo.hpp"
-#include "test_helpers.hpp"
+#include "tests/postproc/test_helpers.hpp"
 
 using namespace dd::postproc;
 namespace fs = std::filesystem;

@@ -12,7 +12,7 @@
 #include "postproc/io/liggghts_dump.hpp"
 #include "postproc/particles/particle_profiles.hpp"
 #include "postproc/particles/synthetic_heap.hpp"
-#include "test_helpers.hpp"
+#include "tests/postproc/test_helpers.hpp"
 
 using namespace dd::postproc;
 

@@ -2,7 +2,7 @@
 
 #include "postproc/errors.hpp"
 #include "postproc/io/liggghts_dump.hpp"
-#include "test_helpers.hpp"
+#include "tests/postproc/test_helpers.hpp"
 
 using namespace dd::postproc;
 

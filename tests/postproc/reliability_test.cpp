@@ -7,12 +7,12 @@
 #include <cmath>
 #include <filesystem>
 
-#include "../fault_injection.hpp"
 #include "postproc/errors.hpp"
 #include "postproc/io/liggghts_dump.hpp"
 #include "postproc/io/run_file.hpp"
 #include "postproc/particles/synthetic_heap.hpp"
-#include "test_helpers.hpp"
+#include "tests/fault_injection.hpp"
+#include "tests/postproc/test_helpers.hpp"
 
 using namespace dd::postproc;
 namespace fs = std::filesystem;

@@ -11,10 +11,10 @@
 #include "postproc/io/liggghts_dump.hpp"
 #include "postproc/io/run_file.hpp"
 #include "postproc/particles/synthetic_heap.hpp"
-#include "test_helpers.hpp"
-#include "case/case_file.hpp"
-#include "io/h5.hpp"
-#include "io/run_file.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/io/h5.hpp"
+#include "solver/io/run_file.hpp"
+#include "tests/postproc/test_helpers.hpp"
 
 using namespace dd::postproc;
 

@@ -1,4 +1,4 @@
-#include "test_helpers.hpp"
+#include "tests/postproc/test_helpers.hpp"
 
 #include <cstdlib>
 #include <filesystem>

@@ -22,7 +22,6 @@ add_executable(solver_tests
   threading_test.cpp
   reliability_test.cpp)
 target_link_libraries(solver_tests PRIVATE dd_solver dd_test_main)
-target_include_directories(solver_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(solver_tests PRIVATE DEM_RUN_EXE="$<TARGET_FILE:dem-run>"
   DEM_IMPORT_LIGGGHTS="$<TARGET_FILE:dem-import-liggghts>")
 add_dependencies(solver_tests dem-run dem-import-liggghts)

@@ -4,11 +4,11 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "case/case_file.hpp"
-#include "core/errors.hpp"
-#include "io/liggghts_export.hpp"
-#include "run/setup.hpp"
-#include "test_support.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/liggghts_export.hpp"
+#include "solver/run/setup.hpp"
+#include "tests/solver/test_support.hpp"
 
 using namespace dd;
 

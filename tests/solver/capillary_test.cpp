@@ -5,9 +5,9 @@
 #include <cmath>
 #include <sstream>
 
-#include "case/case_file.hpp"
-#include "run/setup.hpp"
-#include "test_support.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/run/setup.hpp"
+#include "tests/solver/test_support.hpp"
 
 using namespace dd;
 

@@ -8,8 +8,8 @@
 #include <sstream>
 #include <sys/wait.h>
 
-#include "case/case_file.hpp"
-#include "core/errors.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/core/errors.hpp"
 
 using namespace dd;
 namespace fs = std::filesystem;

@@ -8,9 +8,9 @@
 #include <random>
 #include <vector>
 
-#include "contact/contact_batch.hpp"
-#include "contact/contact_law.hpp"
-#include "test_support.hpp"
+#include "solver/contact/contact_batch.hpp"
+#include "solver/contact/contact_law.hpp"
+#include "tests/solver/test_support.hpp"
 
 using namespace dd;
 using contact::BatchIsa;

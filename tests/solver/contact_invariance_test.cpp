@@ -4,8 +4,8 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "sim/insertion.hpp"
-#include "test_support.hpp"
+#include "solver/sim/insertion.hpp"
+#include "tests/solver/test_support.hpp"
 
 using namespace dd;
 

@@ -4,8 +4,8 @@
 // rebuild and copies only touching pairs' history there.
 #include <catch2/catch.hpp>
 
-#include "sim/neighbor_list.hpp"
-#include "test_support.hpp"
+#include "solver/sim/neighbor_list.hpp"
+#include "tests/solver/test_support.hpp"
 
 using namespace dd;
 

@@ -7,10 +7,10 @@
 #include <set>
 #include <sys/wait.h>
 
-#include "case/case_file.hpp"
-#include "core/errors.hpp"
-#include "io/h5.hpp"
-#include "run/drawdown_run.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/h5.hpp"
+#include "solver/run/drawdown_run.hpp"
 
 using namespace dd;
 namespace fs = std::filesystem;

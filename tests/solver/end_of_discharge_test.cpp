@@ -3,8 +3,8 @@
 // that still flows at time.flow_time_s does not stop early.
 #include <catch2/catch.hpp>
 
-#include "case/case_file.hpp"
-#include "run/drawdown_run.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/run/drawdown_run.hpp"
 
 using namespace dd;
 

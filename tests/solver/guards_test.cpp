@@ -4,10 +4,10 @@
 #include <cmath>
 #include <limits>
 
-#include "case/case_file.hpp"
-#include "core/errors.hpp"
-#include "run/setup.hpp"
-#include "test_support.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/run/setup.hpp"
+#include "tests/solver/test_support.hpp"
 
 using namespace dd;
 

@@ -5,12 +5,12 @@
 #include <fstream>
 #include <sstream>
 
-#include "case/case_file.hpp"
-#include "core/errors.hpp"
-#include "io/liggghts_export.hpp"
-#include "io/liggghts_import.hpp"
-#include "sim/insertion.hpp"
-#include "sim/simulation.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/liggghts_export.hpp"
+#include "solver/io/liggghts_import.hpp"
+#include "solver/sim/insertion.hpp"
+#include "solver/sim/simulation.hpp"
 
 namespace fs = std::filesystem;
 

@@ -11,12 +11,12 @@
 #include <random>
 #include <sstream>
 
-#include "case/case_file.hpp"
-#include "core/errors.hpp"
-#include "io/h5.hpp"
-#include "io/liggghts_import.hpp"
-#include "io/run_file.hpp"
-#include "sim/insertion.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/h5.hpp"
+#include "solver/io/liggghts_import.hpp"
+#include "solver/io/run_file.hpp"
+#include "solver/sim/insertion.hpp"
 
 namespace fs = std::filesystem;
 

@@ -8,7 +8,7 @@
 #include <set>
 #include <utility>
 
-#include "sim/neighbor_list.hpp"
+#include "solver/sim/neighbor_list.hpp"
 
 using namespace dd;
 

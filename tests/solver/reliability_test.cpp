@@ -8,17 +8,17 @@
 #include <filesystem>
 #include <fstream>
 
-#include "../fault_injection.hpp"
-#include "case/case_file.hpp"
-#include "core/errors.hpp"
-#include "io/h5.hpp"
-#include "io/liggghts_export.hpp"
-#include "io/liggghts_import.hpp"
-#include "io/run_file.hpp"
-#include "io/safe_file.hpp"
-#include "run/drawdown_run.hpp"
-#include "run/setup.hpp"
-#include "sim/insertion.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/h5.hpp"
+#include "solver/io/liggghts_export.hpp"
+#include "solver/io/liggghts_import.hpp"
+#include "solver/io/run_file.hpp"
+#include "solver/io/safe_file.hpp"
+#include "solver/run/drawdown_run.hpp"
+#include "solver/run/setup.hpp"
+#include "solver/sim/insertion.hpp"
+#include "tests/fault_injection.hpp"
 
 using namespace dd;
 namespace fs = std::filesystem;

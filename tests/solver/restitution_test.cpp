@@ -6,7 +6,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "test_support.hpp"
+#include "tests/solver/test_support.hpp"
 
 using namespace dd;
 

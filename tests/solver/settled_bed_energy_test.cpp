@@ -4,8 +4,8 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "contact/rolling_epsd.hpp"
-#include "run/settled_bed.hpp"
+#include "solver/contact/rolling_epsd.hpp"
+#include "solver/run/settled_bed.hpp"
 
 using dd::Vec3;
 

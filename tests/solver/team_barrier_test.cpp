@@ -11,7 +11,7 @@
 #include <thread>
 #include <vector>
 
-#include "sim/team_barrier.hpp"
+#include "solver/sim/team_barrier.hpp"
 
 using namespace dd;
 

@@ -1,7 +1,7 @@
 #pragma once
 /// Small builders shared by the solver tests: free space, one material, optional walls.
-#include "contact/effective_properties.hpp"
-#include "sim/simulation.hpp"
+#include "solver/contact/effective_properties.hpp"
+#include "solver/sim/simulation.hpp"
 
 namespace dd::test {
 

@@ -8,7 +8,7 @@
 #include <algorithm>
 #include <vector>
 
-#include "run/settled_bed.hpp"
+#include "solver/run/settled_bed.hpp"
 
 using namespace dd;
 
