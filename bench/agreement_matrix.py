@@ -199,6 +199,25 @@ def markdown(path):
                 dq))
 
 
+def confirm(path, point, seed_lo, seed_hi):
+    """The pre-registered confirmation (bench/results/agreement_confirmation_rule.txt): on the seeds seed_lo..seed_hi
+    of one point only, each variant's flowing discharge rate minus LIGGGHTS's, Welch s.e., confirmed beyond 2 s.e."""
+    rows = [r for r in read(path) if r["point"] == point and int(seed_lo) <= int(r["seed"]) <= int(seed_hi)]
+    rate = lambda v: [float(r["rate_flow_kg_s"]) for r in rows if r["variant"] == v and r["state"] == "flow"]
+    ref = rate("liggghts")
+    print("%s, seeds %s-%s: flowing discharge rate 0.05-0.55 s after opening, kg/s" % (point, seed_lo, seed_hi))
+    for v in ["liggghts"] + sorted({r["variant"] for r in rows} - {"liggghts"}):
+        q = rate(v)
+        n_all = sum(r["variant"] == v for r in rows)
+        line = "%-17s n %d (flowing %d)  %.4f +- %.4f" % (v, n_all, len(q), *mean_sd(q))
+        if v != "liggghts" and len(q) >= 2 and len(ref) >= 2:
+            d = statistics.mean(q) - statistics.mean(ref)
+            se = math.sqrt(statistics.variance(q) / len(q) + statistics.variance(ref) / len(ref))
+            line += "  minus LIGGGHTS %+.4f +- %.4f (%.1f s.e.)%s" % (d, se, d / se,
+                                                                   "  confirmed" if abs(d) > 2 * se else "")
+        print(line)
+
+
 if __name__ == "__main__":
     if sys.argv[1] == "row":
         row(*sys.argv[2:10])
@@ -214,6 +233,8 @@ if __name__ == "__main__":
         summary(sys.argv[2])
     elif sys.argv[1] == "markdown":
         markdown(sys.argv[2])
+    elif sys.argv[1] == "confirm":
+        confirm(*sys.argv[2:6])
     else:
         sys.exit("usage: agreement_matrix.py row H5 POINT VARIANT SEED WALL CPU COMMIT CASE | header | upgrade |"
-                 " summary CSV | markdown CSV")
+                 " summary CSV | markdown CSV | confirm CSV POINT SEED_LO SEED_HI")

@@ -3,6 +3,7 @@
 // cannot be identical"): at separation by default; LIGGGHTS 3.8 keeps the tangential spring until its next
 // rebuild and copies only touching pairs' history there.
 #include <catch2/catch.hpp>
+#include <cmath>
 
 #include "solver/sim/neighbor_list.hpp"
 #include "tests/solver/test_support.hpp"
@@ -15,7 +16,7 @@ constexpr double kR = 0.003;  // m
 
 /// Two spheres touching with a small overlap; the upper one slides along x (builds a tangential spring) and
 /// drifts apart along z slowly enough to stay listed for many steps after it separates.
-Simulation sliding_pair(bool keep_until_rebuild) {
+Simulation sliding_pair(bool keep_until_rebuild, double skin_m = 0.0) {
   test::Material m;
   m.friction = 0.5;
   m.restitution = 0.5;
@@ -23,6 +24,7 @@ Simulation sliding_pair(bool keep_until_rebuild) {
   s.rolling = RollingModel::kEpsd2;
   s.particle_pair.rolling_friction = 0.3;
   s.shear_memory_until_rebuild = keep_until_rebuild;
+  s.skin_m = skin_m;
   Particles p;
   p.add(0, Vec3(0, 0, 0), kR, 2000);
   p.add(1, Vec3(0, 0, 2 * kR - 2e-6), kR, 2000, Vec3(0.05, 0, 0.01));
@@ -55,6 +57,45 @@ TEST_CASE("pair memory: forgotten at separation by default, kept until the next 
     REQUIRE(gap(sim) > 0);
     CHECK(sim.pairs_with_memory() == 0);
   }
+}
+
+/// The sliding pair separates, stays apart for a few steps, is turned back and touches again; returns the tangential
+/// (x) velocity of the upper sphere 200 steps after it touches again.
+double velocity_after_recontact(bool keep_until_rebuild, double skin_m) {
+  Simulation sim = sliding_pair(keep_until_rebuild, skin_m);
+  sim.step();
+  REQUIRE(gap(sim) < 0);
+  int steps = 0;
+  while (gap(sim) < 0 && steps < 100000) { sim.step(); ++steps; }
+  REQUIRE(gap(sim) > 0);
+  for (int k = 0; k < 20; ++k) sim.step();
+  Particles& p = sim.particles_mut();
+  p.v[1].z() = p.v[0].z() - 0.01;  // back towards the lower sphere
+  steps = 0;
+  while (gap(sim) > 0 && steps < 100000) { sim.step(); ++steps; }
+  REQUIRE(gap(sim) < 0);
+  for (int k = 0; k < 200; ++k) sim.step();
+  return sim.particles().v[1].x();
+}
+
+TEST_CASE("memory kept until the rebuild makes a re-contact depend on the Verlet skin (a numerical setting)",
+          "[contact_memory]") {
+  // Why clearing at separation is the default, though LIGGGHTS 3.8 keeps a separated pair's tangential spring until
+  // its next rebuild (docs/liggghts.md, "Agreement in the cohesive regime"): with that rule a pair that touches again
+  // before the next rebuild takes up its old spring, one that touches again after it starts afresh, so the contact
+  // force depends on when the rebuild falls, i.e. on the skin. A skin of 1e-7 m rebuilds every step or two here (the
+  // pair slides at 0.05 m/s, dt 1e-6 s), one of 1e-3 m not once in the whole episode.
+  const double small_skin = 1e-7, large_skin = 1e-3;
+  const double sep_small = velocity_after_recontact(false, small_skin);
+  const double sep_large = velocity_after_recontact(false, large_skin);
+  const double keep_small = velocity_after_recontact(true, small_skin);
+  const double keep_large = velocity_after_recontact(true, large_skin);
+  CAPTURE(sep_small, sep_large, keep_small, keep_large);
+  // Clearing at separation: the same motion whatever the skin (only the pair-list bookkeeping differs).
+  CHECK(std::abs(sep_small - sep_large) <= 1e-9 * std::abs(sep_large));
+  // Kept until the rebuild: the small skin forgets the spring, as clearing at separation does; the large skin does not.
+  CHECK(std::abs(keep_small - sep_small) <= 1e-9 * std::abs(sep_small));
+  CHECK(std::abs(keep_large - keep_small) > 1e-3 * std::abs(keep_small));
 }
 
 TEST_CASE("neighbour-list rebuild: drop_apart_history keeps only touching pairs' history", "[contact_memory]") {
