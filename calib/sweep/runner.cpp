@@ -134,7 +134,10 @@ std::vector<std::string> solver_args(const Manifest& m, const ManifestRow& row, 
     a.push_back("--set");
     a.push_back(k + "=" + v);
   }
-  a.insert(a.end(), {"--threads", std::to_string(o.threads), "--out", run_file(m.dir, row.run_id), "--quiet"});
+  // --resume: a run ended by a stopped sweep (SIGTERM) left <out>.ckpt; the next sweep continues it from there
+  // instead of from t = 0. Without a checkpoint dem-run starts afresh, so the flag is always safe.
+  a.insert(a.end(),
+           {"--threads", std::to_string(o.threads), "--out", run_file(m.dir, row.run_id), "--quiet", "--resume"});
   return a;
 }
 

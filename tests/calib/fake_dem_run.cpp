@@ -135,6 +135,10 @@ int main(int argc, char** argv) {
     }
   }
   if (argc < 2 || out.empty()) return 2;
+  if (const char* al = std::getenv("FAKE_DEM_ARGV_LOG")) {  // the command line, one call per line
+    std::ofstream log(al, std::ios::app);
+    for (int i = 1; i < argc; ++i) log << argv[i] << (i + 1 < argc ? " " : "\n");
+  }
   if (const char* pf = std::getenv("FAKE_DEM_PIDFILE")) std::ofstream(pf, std::ios::app) << getpid() << "\n";
   if (const double sleep_s = env_or("FAKE_DEM_SLEEP_S", 0); sleep_s > 0) {
     std::signal(SIGTERM, [](int) { _exit(5); });

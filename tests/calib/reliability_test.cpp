@@ -233,6 +233,19 @@ TEST_CASE("dem-sweep run stopped by SIGTERM ends its dem-run children", "[reliab
   }
 }
 
+TEST_CASE("dem-sweep asks dem-run to continue from the checkpoint of a stopped run", "[reliability][run][resume]") {
+  // A stopped sweep ends its runs with SIGTERM and dem-run writes <out>.ckpt; the rerun must pass --resume, or the
+  // run starts again from t = 0 (dem-run's own --resume is tested in tests/solver).
+  const fs::path d = fresh("resume");
+  const Manifest m = plan(read_design(design(d)), (d / "s").string());
+  Env env;
+  env.set("FAKE_DEM_ARGV_LOG", (d / "argv.log").string());
+  CHECK(run_row(m, m.rows[0], fake()) == RowOutcome::ok);
+  const std::string line = slurp((d / "argv.log").string());
+  CHECK(line.find(" --resume") != std::string::npos);
+  CHECK(line.find("--out " + run_file(m.dir, m.rows[0].run_id)) != std::string::npos);
+}
+
 TEST_CASE("a row whose lock another runner holds is left to it", "[reliability][run][lock]") {
   const fs::path d = fresh("lock");
   const Manifest m = plan(read_design(design(d)), (d / "s").string());
