@@ -129,7 +129,8 @@ struct Reader {
     fs::path p(*v);
     if (p.is_relative()) p = fs::absolute(fs::path(file)).parent_path() / p;
     p = p.lexically_normal();
-    if (!fs::is_regular_file(p)) fail(root.get(key), std::string(key) + ": no file " + p.string());
+    std::error_code ec;  // a name too long for the filesystem is no file either, not a filesystem_error
+    if (!fs::is_regular_file(p, ec)) fail(root.get(key), std::string(key) + ": no file " + p.string());
     return p.string();
   }
 };

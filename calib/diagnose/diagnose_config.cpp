@@ -111,7 +111,8 @@ DiagnoseConfig read_diagnose_config(const std::string& path) {
   fs::path bp(*base);
   if (bp.is_relative()) bp = fs::absolute(fs::path(path)).parent_path() / bp;
   c.base_case = bp.lexically_normal().string();
-  if (!fs::exists(c.base_case)) throw InputError(path, "base_case '" + c.base_case + "' does not exist");
+  std::error_code ec;  // a name too long for the filesystem does not exist either
+  if (!fs::exists(c.base_case, ec)) throw InputError(path, "base_case '" + c.base_case + "' does not exist");
 
   if (const toml::table* s = root["seeds"].as_table()) {
     check_keys(*s, {"noise", "delta", "confirm"}, path, "seeds");

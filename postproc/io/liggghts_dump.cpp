@@ -1,5 +1,6 @@
 #include "postproc/io/liggghts_dump.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdlib>
@@ -81,7 +82,9 @@ Columns parse_columns(const std::string& header, LineReader& r) {
   if (c.y < 0) missing += " y";
   if (c.z < 0) missing += " z";
   if (c.radius < 0) missing += " radius";
-  if (!missing.empty()) r.fail("ITEM: ATOMS lacks needed column(s):" + missing + " (has: " + header.substr(12) + ")");
+  if (!missing.empty())
+    r.fail("ITEM: ATOMS lacks needed column(s):" + missing +
+           " (has: " + header.substr(std::min<std::size_t>(header.size(), 12)) + ")");
   return c;
 }
 
