@@ -44,7 +44,7 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/calib/CMakeLists.txt)
   add_subdirectory(calib)
 endif()
-if(DD_BUILD_FUZZ)
+if(DD_BUILD_FUZZ AND NOT DD_BUILD_TESTS)  # with the tests, tests/CMakeLists.txt adds it
   add_subdirectory(tests/fuzz)
 endif()
 if(DD_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets (tests/fuzz/, -DDD_BUILD_FUZZ=ON with Debian's clang) and runs each for MINUTES minutes
-# (default 10), seeded from the repository's own files; prints each fuzzer's executions, coverage and findings.
+# Builds the libFuzzer targets (tests/fuzz/, -DDD_BUILD_FUZZ=ON with Debian's clang) and runs each for MINUTES
+# minutes (default 10), seeded from the repository's own files (tests/fuzz/seeds.txt); prints each fuzzer's
+# executions, coverage and findings.
 #   bash scripts/fuzz.sh [MINUTES] [TARGET ...]     # e.g. bash scripts/fuzz.sh 1 case_toml run_file
 # Needs: apt-get install -y clang libclang-rt-14-dev libomp-dev (plus the build's own packages, scripts/setup.sh).
 # Environment: BUILD_DIR (default build-fuzz), JOBS (default 2), FUZZ_FORK (libFuzzer -fork=N; unset = off).
@@ -10,7 +11,7 @@ cd "$(dirname "$0")/.."
 minutes=${1:-10}
 shift || true
 targets=("$@")
-all_targets=(case_toml measurements_toml design_toml results_csv liggghts_dump run_file checkpoint)
+all_targets=(case_toml measurements_toml design_toml calibration_toml results_csv liggghts_dump run_file checkpoint)
 [ ${#targets[@]} -gt 0 ] || targets=("${all_targets[@]}")
 build=$(realpath -m "${BUILD_DIR:-build-fuzz}")
 jobs=${JOBS:-2}
@@ -23,20 +24,16 @@ CC=clang CXX=clang++ cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DDD_BUIL
   -DDD_BUILD_BENCH=OFF > "$build.configure.log"
 cmake --build "$build" -j "$jobs" --target dem-angles $(printf 'fuzz_%s ' "${targets[@]}")
 
-# Seeds: the repository's case, design, measurement and results files; a heap run file and dump.
+# Seeds: tests/fuzz/seeds.txt's files, tests/fuzz/corpus/<target>/, and a heap run file and dump.
 seeds="$build/fuzz-seeds"
-mkdir -p "$seeds"/{case_toml,measurements_toml,design_toml,results_csv,liggghts_dump,run_file,checkpoint}
-cp data/cases/*.toml "$seeds/case_toml/"
-cp data/paper/measurements*.toml data/sweeps/small_measurements.toml "$seeds/measurements_toml/"
-cp data/sweeps/small_sweep.toml data/sweeps/small_bounds.toml data/diagnose/*design*.toml "$seeds/design_toml/"
-cp data/sweeps/small_results.csv "$seeds/results_csv/"
+rm -rf "$seeds"
+while read -r t globs; do
+  mkdir -p "$seeds/$t"
+  # shellcheck disable=SC2086  # the globs expand here
+  for f in $globs tests/fuzz/corpus/"$t"/*; do if [ -f "$f" ]; then cp "$f" "$seeds/$t/"; fi; done
+done < <(grep '^[a-z]' tests/fuzz/seeds.txt)
 ASAN_OPTIONS=detect_leaks=0 "$build/dem-angles" synth-heap --radius-mm 12 --out "$seeds/run_file/heap.h5" \
   --dump "$seeds/liggghts_dump/heap.dump" > /dev/null
-{
-  printf 'ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS ff ff ff\n-1 1\n-1 1\n-1 1\n'
-  printf 'ITEM: ATOMS id type x y z vx vy vz omegax omegay omegaz radius\n1 1 0 0 0.02 0 0 0 0 0 0 0.004\n'
-} > "$seeds/liggghts_dump/motion.dump"
-printf '\001' > "$seeds/checkpoint/empty"
 
 status=0
 summary="$build/fuzz-summary.txt"

@@ -29,7 +29,7 @@ const dd::CaseConfig& fuzz_case() {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const dd::CaseConfig& c = fuzz_case();
-  const std::string out = "/tmp/dd-fuzz-" + std::to_string(::getpid()) + "-run.h5";
+  const std::string out = (dd::fuzz::scratch_dir() / "run.h5").string();
   std::ostringstream payload(std::ios::binary);
   if (size > 0 && (data[0] & 1)) {
     dd::io::BinaryWriter w(payload);
