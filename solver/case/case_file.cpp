@@ -6,6 +6,7 @@
 #include <toml++/toml.h>
 
 #include "case/case_schema.hpp"
+#include "contact/cohesion_registry.hpp"
 #include "core/errors.hpp"
 #include "io/safe_file.hpp"
 
@@ -199,11 +200,6 @@ RollingModel parse_rolling(const std::string& s) {
   if (s == "epsd2") return RollingModel::kEpsd2;
   return RollingModel::kNone;
 }
-CohesionModel parse_cohesion(const std::string& s) {
-  if (s == "sjkr") return CohesionModel::kSjkr;
-  if (s == "sjkr2") return CohesionModel::kSjkr2;
-  return CohesionModel::kNone;
-}
 
 CaseConfig build_config(toml::table& t) {
   CaseConfig c;
@@ -227,14 +223,16 @@ CaseConfig build_config(toml::table& t) {
   k.rolling_history = rh == "torque_liggghts" ? RollingHistory::kTorqueLiggghts
                       : rh == "rotation"      ? RollingHistory::kRotation
                                               : RollingHistory::kTorqueProjected;
-  k.cohesion_model = parse_cohesion(str(t, "contact.cohesion_model"));
+  k.cohesion_model = contact::parse_model<CohesionModel>("contact.cohesion_model", str(t, "contact.cohesion_model"),
+                                                          contact::CohesionModels{});
   k.ced_j_m3 = num(t, "contact.ced_j_m3");
   k.cohesion_reduces_limits = flag(t, "contact.cohesion_reduces_limits");
   k.pair_memory_clearing = str(t, "contact.pair_memory_clearing") == "rebuild" ? PairMemoryClearing::kAtRebuild
                                                                               : PairMemoryClearing::kAtSeparation;
   k.wall_memory_reset_at_opening = flag(t, "contact.wall_memory_reset_at_opening");
   k.rolling_cohesion_weight = num(t, "contact.rolling_cohesion_weight");
-  k.capillary_model = str(t, "contact.capillary_model") == "willett" ? CapillaryModel::kWillett : CapillaryModel::kNone;
+  k.capillary_model = contact::parse_model<CapillaryModel>("contact.capillary_model", str(t, "contact.capillary_model"),
+                                                            contact::BridgeModels{});
   k.capillary_surface_tension_n_m = num(t, "contact.capillary_surface_tension_n_m");
   k.capillary_contact_angle_deg = num(t, "contact.capillary_contact_angle_deg");
   k.capillary_liquid_fraction = num(t, "contact.capillary_liquid_fraction");
@@ -376,15 +374,14 @@ const char* to_string(RollingModel m) {
   return "?";
 }
 const char* to_string(CohesionModel m) {
-  switch (m) {
-    case CohesionModel::kNone: return "none";
-    case CohesionModel::kSjkr: return "sjkr";
-    case CohesionModel::kSjkr2: return "sjkr2";
-  }
-  return "?";
+  const char* name = contact::model_name(m, contact::CohesionModels{});
+  return name ? name : "?";
 }
 
-const char* to_string(CapillaryModel m) { return m == CapillaryModel::kWillett ? "willett" : "none"; }
+const char* to_string(CapillaryModel m) {
+  const char* name = contact::model_name(m, contact::BridgeModels{});
+  return name ? name : "?";
+}
 
 const char* to_string(RollingHistory m) {
   switch (m) {

@@ -1,5 +1,7 @@
 #include "case/case_schema.hpp"
 
+#include "contact/cohesion_registry.hpp"
+
 namespace dd {
 namespace {
 
@@ -67,7 +69,7 @@ std::vector<KeySpec> build() {
              "or the torque unprojected as LIGGGHTS 3.8 stores it (compatibility only: pumps energy into settled "
              "cohesive beds; docs/liggghts.md)"),
       opt("contact.rolling_viscous_damping", KeyKind::kDouble, "0.3", 0, 1, "EPSD viscous damping ratio eta_r"),
-      choice("contact.cohesion_model", true, "", {"none", "sjkr", "sjkr2"},
+      choice("contact.cohesion_model", true, "", contact::model_names(contact::CohesionModels{}),
              "cohesion (LIGGGHTS cohesion sjkr/sjkr2)"),
       req("contact.ced_j_m3", KeyKind::kDouble, 0, 1e9, "cohesion energy density CED, J/m3"),
       opt("contact.cohesion_reduces_limits", KeyKind::kBool, "false", -kInf, kInf,
@@ -82,7 +84,7 @@ std::vector<KeySpec> build() {
       opt("contact.rolling_cohesion_weight", KeyKind::kDouble, "0.0", 0, 5,
           "candidate: w in the rolling torque limit mu_r R* (F + w F_coh), F_coh the SJKR force of the contact "
           "(AED at walls); 0 = base model"),
-      choice("contact.capillary_model", false, "\"none\"", {"none", "willett"},
+      choice("contact.capillary_model", false, "\"none\"", contact::model_names(contact::BridgeModels{}),
              "candidate: capillary liquid bridges between particles (Willett et al. 2000 force, Lian et al. 1993 "
              "rupture; no wall bridges); none = base model"),
       opt("contact.capillary_surface_tension_n_m", KeyKind::kDouble, "0.072", 0, 10,

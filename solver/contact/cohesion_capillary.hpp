@@ -9,9 +9,12 @@
 /// overlap, so that in contact the force is the contact value 2 pi R_h gamma cos theta) and V the bridge volume
 /// V = phi (V_1 + V_2)/2 (phi: liquid volume per solid volume carried into each bridge).
 /// Rupture (Lian, Thornton & Adams 1993): s_rup = (1 + theta/2) V^(1/3), theta in rad.
-/// Hysteresis: a bridge forms when the spheres touch and persists while s < s_rup (NeighborList::bridge).
+/// Hysteresis: a bridge forms when the spheres touch and persists while s < s_rup (the flag is the model state, NeighborList::state).
 #include <algorithm>
 #include <cmath>
+
+#include "case/case_config.hpp"
+#include "contact/cohesion_model.hpp"
 
 namespace dd::contact {
 
@@ -19,6 +22,7 @@ namespace dd::contact {
 /// for a zero surface tension: then the pair loop compiles the base model only.
 struct CapillaryConstants {
   bool on = false;
+  CapillaryModel model = CapillaryModel::kNone;  ///< kWillett when on (the bridge model the pair loop compiles)
   double surface_tension_n_m = 0.0;  ///< gamma, N/m
   double cos_theta = 1.0;            ///< cos of the contact angle
   double rupture_factor = 1.0;       ///< 1 + theta/2 (theta in rad)
@@ -31,6 +35,7 @@ inline CapillaryConstants capillary_constants(bool model_on, double gamma_n_m, d
   CapillaryConstants c;
   const double theta = contact_angle_deg * M_PI / 180.0;
   c.on = model_on && gamma_n_m > 0.0 && liquid_fraction > 0.0;
+  c.model = c.on ? CapillaryModel::kWillett : CapillaryModel::kNone;
   c.surface_tension_n_m = gamma_n_m;
   c.cos_theta = std::cos(theta);
   c.rupture_factor = 1.0 + 0.5 * theta;
@@ -79,5 +84,36 @@ inline double capillary_pair_force(const CapillaryConstants& c, unsigned char& b
   }
   return willett_force(gap_m, capillary_harmonic_radius(r1, r2), v, c.surface_tension_n_m, c.cos_theta);
 }
+
+/// No bridges: the base model.
+struct NoBridge {
+  static constexpr CapillaryModel kId = CapillaryModel::kNone;
+  static constexpr const char* kName = "none";
+  static constexpr Reach kReach = Reach::kContact;
+  static constexpr bool kState = false;
+  static bool on(const CapillaryConstants&) { return false; }
+  static double reach_m(const CapillaryConstants&, double) { return 0.0; }
+};
+
+/// Willett bridges with Lian's rupture distance (the functions above); the state is the bridge flag (1 from the
+/// first touch until rupture). A model of this kind adds its force along the normal after the contact law.
+struct WillettBridge {
+  static constexpr CapillaryModel kId = CapillaryModel::kWillett;
+  static constexpr const char* kName = "willett";
+  static constexpr Reach kReach = Reach::kBeyondContact;
+  static constexpr bool kState = true;
+  static bool on(const CapillaryConstants& c) { return c.on; }
+  /// How far beyond R_i + R_j a pair of spheres no larger than r_max may still hold a bridge, m.
+  static double reach_m(const CapillaryConstants& c, double r_max) { return capillary_max_rupture_distance(c, r_max); }
+  /// Whether a separated pair with this state still feels the model (else its memory is cleared as without it).
+  DD_INLINE static bool holds(double state) { return state != 0.0; }
+  /// Force magnitude (attractive, N) at surface gap `gap_m` < 0 (touching) or >= 0 (apart); updates the state.
+  DD_INLINE static double force(const CapillaryConstants& c, double& state, double gap_m, double r1, double r2) {
+    unsigned char bridge = state != 0.0 ? 1 : 0;
+    const double f = capillary_pair_force(c, bridge, gap_m, r1, r2);
+    state = bridge;
+    return f;
+  }
+};
 
 }  // namespace dd::contact

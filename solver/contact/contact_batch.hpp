@@ -1,11 +1,10 @@
 #pragma once
 /// The particle-particle contact law of contact_law.hpp for a batch of contacts in structure-of-arrays form,
 /// written so that the compiler vectorises it across contacts (SSE2 everywhere; AVX2 or AVX-512 where the CPU has
-/// it, chosen at run time). Every lane performs exactly the IEEE operations of evaluate_contact, in the same order
-/// (Eigen's 3-vector dot products are (x x' + y y') + z z', its cross products the textbook formula; no FMA), so the
-/// results are bit-identical to the scalar law. Covered: rolling none or EPSD2 with the rotation memory, cohesion none,
-/// SJKR or SJKR2, no capillary bridges; particle pairs and particle-wall contacts; compute_forces uses the scalar
-/// law for everything else.
+/// it, chosen at run time). Every lane runs contact_kernel (contact_law.hpp), the scalar law's own source, and the
+/// file is compiled without FMA contraction, so the results are bit-identical to the scalar law. Covered: rolling
+/// none or EPSD2 with the rotation or projected-torque memory, the cohesion models with kBatch, no bridges; particle
+/// pairs and particle-wall contacts; compute_forces uses the scalar law for everything else.
 #include <cstddef>
 #include <optional>
 
@@ -34,11 +33,11 @@ struct alignas(64) ContactBatch {
       w_coh[kBatch];
 };
 
-/// Whether the batch kernel covers this model combination (else the scalar law is used).
+/// Whether the batch kernel covers this rolling model and memory (else the scalar law is used); the cohesion model
+/// must have a batch form too (cohesion_model.hpp kBatch).
 inline bool batch_supported(RollingModel r, const PairConstants& pc, bool capillary) {
-  return !capillary &&
-         (r == RollingModel::kNone || (r == RollingModel::kEpsd2 && (pc.rolling_history_mode == 0 ||
-                                                                      pc.rolling_history_mode == 1)));
+  return !capillary && (r == RollingModel::kNone ||
+                        (r == RollingModel::kEpsd2 && pc.rolling_history != RollingHistory::kTorqueLiggghts));
 }
 
 /// The instruction sets the batch kernel is compiled for. Every one gives bit-identical results: the kernel's file

@@ -2,6 +2,8 @@
 /// Mixing rules of Hertz-Mindlin contacts as LIGGGHTS 3.8 defines them (docs/physics.md).
 #include <cmath>
 
+#include "case/case_config.hpp"
+
 namespace dd::contact {
 
 /// E* = 1/((1-nu_i^2)/E_i + (1-nu_j^2)/E_j), Pa.
@@ -44,9 +46,8 @@ struct PairConstants {
   double rolling_friction = 0.0;  ///< mu_r
   double rolling_damping = 0.0;   ///< eta_r (EPSD)
   double ced_j_m3 = 0.0;      ///< CED (pairs) or AED (walls)
-  /// EPSD/EPSD2 memory: 0 accumulated rotation (default), 1 torque projected onto the tangent plane,
-  /// 2 torque unprojected (LIGGGHTS 3.8).
-  int rolling_history_mode = 0;
+  /// EPSD/EPSD2 memory (contact.rolling_history); the accumulated rotation unless the case says otherwise.
+  RollingHistory rolling_history = RollingHistory::kRotation;
   /// w of the rolling limit mu_r R* (F + w F_coh) (contact.rolling_cohesion_weight; 0 = base model).
   double rolling_cohesion_weight = 0.0;
 };

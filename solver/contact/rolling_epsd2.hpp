@@ -5,6 +5,6 @@
 namespace dd::contact {
 
 /// k_r = k_t R*^2, N m/rad, with k_t the Mindlin tangential stiffness.
-inline double epsd2_rolling_stiffness(double k_t, double r_eff) { return k_t * r_eff * r_eff; }
+DD_INLINE double epsd2_rolling_stiffness(double k_t, double r_eff) { return k_t * r_eff * r_eff; }
 
 }  // namespace dd::contact

@@ -30,7 +30,7 @@ contact::PairConstants particle_pair_constants(const CaseConfig& c) {
   pc.rolling_friction = c.contact.rolling_friction;
   pc.rolling_damping = c.contact.rolling_viscous_damping;
   pc.ced_j_m3 = c.contact.cohesion_model == CohesionModel::kNone ? 0.0 : c.contact.ced_j_m3;
-  pc.rolling_history_mode = static_cast<int>(c.contact.rolling_history);
+  pc.rolling_history = c.contact.rolling_history;
   pc.rolling_cohesion_weight = c.contact.rolling_cohesion_weight;
   return pc;
 }
@@ -45,7 +45,7 @@ contact::PairConstants wall_pair_constants(const CaseConfig& c, const WallMateri
   pc.rolling_friction = c.wall_rolling(w);
   pc.rolling_damping = c.contact.rolling_viscous_damping;
   pc.ced_j_m3 = c.contact.cohesion_model == CohesionModel::kNone ? 0.0 : c.wall_aed(w);
-  pc.rolling_history_mode = static_cast<int>(c.contact.rolling_history);
+  pc.rolling_history = c.contact.rolling_history;
   pc.rolling_cohesion_weight = c.contact.rolling_cohesion_weight;
   return pc;
 }

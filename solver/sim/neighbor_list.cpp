@@ -45,14 +45,14 @@ contact::ContactHistory find_old(const NeighborList& old, std::int32_t a, std::i
   return {};
 }
 
-/// Bridge flag of pair (a, b) in the old list (old indices); 0 if absent. The flag has no orientation.
-unsigned char find_old_bridge(const NeighborList& old, std::int32_t a, std::int32_t b) {
-  if (old.bridge.size() != old.neighbors.size()) return 0;
+/// Model state of pair (a, b) in the old list (old indices); 0 if absent. The state has no orientation.
+double find_old_state(const NeighborList& old, std::int32_t a, std::int32_t b) {
+  if (old.state.size() != old.neighbors.size()) return 0.0;
   for (auto k = old.offsets[a]; k < old.offsets[a + 1]; ++k)
-    if (old.neighbors[k] == b) return old.bridge[k];
+    if (old.neighbors[k] == b) return old.state[k];
   for (auto k = old.offsets[b]; k < old.offsets[b + 1]; ++k)
-    if (old.neighbors[k] == a) return old.bridge[k];
-  return 0;
+    if (old.neighbors[k] == a) return old.state[k];
+  return 0.0;
 }
 
 [[noreturn]] void lost_particle(const Particles& p, std::size_t i, const DomainBox& d) {
@@ -94,7 +94,7 @@ void split_rows_by_cost(const std::int64_t* cost, const std::int64_t* block_sum,
 }
 
 void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m, const DomainBox& domain,
-                           double skin_m, int threads, bool bridges, NeighborScratch* scratch,
+                           double skin_m, int threads, bool model_state, NeighborScratch* scratch,
                            bool drop_apart_history) {
   const std::size_t n = p.size();
   const int nt = std::max(1, threads);
@@ -114,7 +114,7 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
   NeighborList old;
   NeighborList& nl = list;
   bool has_old = false;
-  if (!bridges) sc.spare.bridge.clear();
+  if (!model_state) sc.spare.state.clear();
   auto& cell = sc.cell;
   auto& perm = sc.perm;
   auto& sorted_cell = sc.sorted_cell;
@@ -247,7 +247,7 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
       // 1 in medium10k's speed case).
       std::vector<std::int32_t> nb = std::move(part_nb[t]);
       std::vector<contact::ContactHistory> hs = std::move(part_h[t]);
-      std::vector<unsigned char> bs = std::move(part_b[t]);
+      std::vector<double> bs = std::move(part_b[t]);
       std::vector<unsigned char> ls = std::move(part_l[t]);
       nb.clear();
       hs.clear();
@@ -258,10 +258,10 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
       nb.reserve(guess);
       hs.reserve(guess);
       ls.reserve(guess);
-      if (bridges) bs.reserve(guess);
+      if (model_state) bs.reserve(guess);
       struct Apart {
         std::int32_t j;
-        unsigned char bridge;
+        double state;
         contact::ContactHistory h;  // zero, but kept as found (a flipped zero is -0)
       };
       std::vector<Apart> apart;  // one row's separated entries while its touching ones move to the front
@@ -290,7 +290,7 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
           ls.push_back(l);
           live += l;
           ext = std::max(ext, j + 1);
-          if (bridges) bs.push_back(has_old ? find_old_bridge(old, perm[i], perm[j]) : 0);
+          if (model_state) bs.push_back(has_old ? find_old_state(old, perm[i], perm[j]) : 0.0);
         });
         // The row's touching entries (those with history) first, each group in cell order: the pair walk's
         // touch test then mostly takes the same way several entries in a row, and its branch is predicted better
@@ -303,16 +303,16 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
             if (ls[k]) {
               nb[w] = nb[k];
               hs[w] = hs[k];
-              if (bridges) bs[w] = bs[k];
+              if (model_state) bs[w] = bs[k];
               ls[w++] = 1;
             } else {
-              apart.push_back({nb[k], bridges ? bs[k] : static_cast<unsigned char>(0), hs[k]});
+              apart.push_back({nb[k], model_state ? bs[k] : 0.0, hs[k]});
             }
           }
           for (const auto& e : apart) {
             nb[w] = e.j;
             hs[w] = e.h;
-            if (bridges) bs[w] = e.bridge;
+            if (model_state) bs[w] = e.state;
             ls[w++] = 0;
           }
         }
@@ -338,7 +338,7 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
         nl.neighbors.resize(e);
         nl.history.resize(e);
         nl.live.resize(e);
-        if (bridges) nl.bridge.resize(e);
+        if (model_state) nl.state.resize(e);
         nl.thread_rows.assign(static_cast<std::size_t>(nt) + 1, n);
         nl.thread_rows[0] = 0;
         if (threads > 1) split_rows_by_cost(cost, t_sum.data(), n, team, threads, nl.thread_rows);
@@ -356,7 +356,7 @@ void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m,
       std::copy(part_nb[t].begin(), part_nb[t].end(), nl.neighbors.begin() + base);
       std::copy(part_h[t].begin(), part_h[t].end(), nl.history.begin() + base);
       std::copy(part_l[t].begin(), part_l[t].end(), nl.live.begin() + base);
-      if (bridges) std::copy(part_b[t].begin(), part_b[t].end(), nl.bridge.begin() + base);
+      if (model_state) std::copy(part_b[t].begin(), part_b[t].end(), nl.state.begin() + base);
     }
   }
   if (lost < n) {

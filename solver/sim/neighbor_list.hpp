@@ -24,9 +24,9 @@ struct NeighborList {
   std::vector<std::int64_t> offsets;            ///< row i: [offsets[i], offsets[i+1])
   std::vector<std::int32_t> neighbors;          ///< partner index j > i
   std::vector<contact::ContactHistory> history; ///< one per entry
-  /// Capillary bridge flag per entry (cohesion_capillary.hpp: 1 from the first touch until rupture); empty when
-  /// the capillary model is off, so the base model's history stays as small as it was.
-  std::vector<unsigned char> bridge;
+  /// The cohesion model's state per entry (cohesion_model.hpp kState: the capillary bridge flag, ...); empty when
+  /// no chosen model keeps one, so the base model's history stays as small as it was.
+  std::vector<double> state;
   /// Per entry: 0 means the history is all zero, so the batched pair loop skips reading it for a separated pair
   /// (48 bytes per entry otherwise streamed every step). Kept up to date by that loop only; not saved in
   /// checkpoints (set_live() recomputes it).
@@ -46,7 +46,8 @@ struct NeighborScratch {
   Particles particles;  ///< the particles' previous order (the target of Particles::permute_copy_team)
   std::vector<std::vector<std::int32_t>> part_nb;
   std::vector<std::vector<contact::ContactHistory>> part_h;
-  std::vector<std::vector<unsigned char>> part_b, part_l;
+  std::vector<std::vector<double>> part_b;
+  std::vector<std::vector<unsigned char>> part_l;
   /// The cell sort's arrays: cell per particle (old order), the permutation, cell per particle (new order), the
   /// first entry of each cell, the per-thread counts (threads x cells) and the per-row cost of the thread split.
   std::vector<std::int32_t> cell, perm, sorted_cell, start, counts;
@@ -58,7 +59,7 @@ struct NeighborScratch {
 /// capillary rupture distance where that is larger: Simulation's pair reach), and carries the history of
 /// the old list over by particle identity. Throws PhysicsError if a particle is outside the domain.
 /// Cells of edge >= `cell_size_m` (the largest interaction distance) are laid over the particles' bounding box.
-/// `bridges`: also keep (and carry over) the capillary bridge flags. `drop_apart_history`: carry over only the
+/// `model_state`: also keep (and carry over) the cohesion model's per-entry state (NeighborList::state). `drop_apart_history`: carry over only the
 /// history of pairs that touch now (LIGGGHTS 3.8's rebuild; needed where springs outlive the contact).
 /// Splits rows [0, n) into `parts` ranges of about equal cost (rows[0] = 0, rows[parts] = n): range u ends at the
 /// first row whose cost prefix reaches total u / parts. `cost[i + 1]` is the cost prefix of row i within its block
@@ -67,7 +68,7 @@ void split_rows_by_cost(const std::int64_t* cost, const std::int64_t* block_sum,
                         int parts, std::vector<std::size_t>& rows);
 
 void rebuild_neighbor_list(Particles& p, NeighborList& list, double cell_size_m, const DomainBox& domain,
-                           double skin_m, int threads, bool bridges = false, NeighborScratch* scratch = nullptr,
+                           double skin_m, int threads, bool model_state = false, NeighborScratch* scratch = nullptr,
                            bool drop_apart_history = false);
 
 }  // namespace dd

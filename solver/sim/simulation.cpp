@@ -35,6 +35,26 @@ Simulation Simulation::from_state(SimulationSetup setup, std::istream& in) {
   return s;
 }
 
+/// The chosen models' needs (cohesion_model.hpp): per-contact state (model_state_) and the bridge reach beyond
+/// contact, m. Rejects values without a registry entry and two models that both keep state.
+double Simulation::choose_models() {
+  double bridge_reach = 0.0;
+  bool cohesion_state = false, bridge_state = false;
+  contact::visit_model("contact.cohesion_model", setup_.cohesion, [&](auto m) { cohesion_state = decltype(m)::kState; },
+                       contact::CohesionModels{});
+  contact::visit_model("contact.capillary_model", setup_.capillary.model, [&](auto m) {
+    using M = decltype(m);
+    bridge_state = M::kState;
+    bridge_reach = M::reach_m(setup_.capillary, max_radius_);
+  }, contact::BridgeModels{});
+  if (cohesion_state && bridge_state)
+    throw ConfigError(std::string("contact.cohesion_model = \"") + to_string(setup_.cohesion) +
+                      "\" and contact.capillary_model = \"" + to_string(setup_.capillary.model) +
+                      "\" both keep per-contact state, which one contact cannot hold; choose one of them");
+  model_state_ = cohesion_state || bridge_state;
+  return bridge_reach;
+}
+
 void Simulation::init() {
   if (setup_.threads < 1) setup_.threads = 1;
   max_radius_ = 0.0;
@@ -52,7 +72,8 @@ void Simulation::init() {
   // A pair enters the list if it may touch before the next rebuild (gap < skin: each particle moves less
   // than skin/2 until then) or if it may hold a capillary bridge (gap < s_rup; bridges only form on touch, so
   // a pair outside the list cannot acquire one before the next rebuild).
-  pair_reach_m_ = std::max(setup_.skin_m, contact::capillary_max_rupture_distance(setup_.capillary, max_radius_));
+  const double bridge_reach = choose_models();
+  pair_reach_m_ = std::max(setup_.skin_m, bridge_reach);
   cell_size_m_ = 2.0 * max_radius_ + pair_reach_m_;
   thread_f_.assign(setup_.threads, {});
   thread_t_.assign(setup_.threads, {});
@@ -79,7 +100,7 @@ void Simulation::clear_wall_memory() {
 }
 
 void Simulation::rebuild() {
-  rebuild_neighbor_list(p_, nlist_, cell_size_m_, setup_.domain, pair_reach_m_, setup_.threads, setup_.capillary.on,
+  rebuild_neighbor_list(p_, nlist_, cell_size_m_, setup_.domain, pair_reach_m_, setup_.threads, model_state_,
                         &nscratch_, setup_.shear_memory_until_rebuild);
   build_wall_candidates(true);  // also x_ref_ = x
   ++rebuilds_;
@@ -174,11 +195,9 @@ void Simulation::compute_forces() { advance(false, false, 1, kNoOverlapLimit); }
 
 std::int64_t Simulation::advance(bool kick, bool drift, std::int64_t steps, double overlap_limit) {
   std::int64_t done = 0;
-  contact::dispatch_models(setup_.rolling, setup_.cohesion, [&](auto r, auto c) {
+  contact::dispatch_models(setup_.rolling, setup_.cohesion, setup_.capillary.model, [&](auto r, auto c, auto b) {
     constexpr RollingModel R = decltype(r)::value;
-    constexpr CohesionModel C = decltype(c)::value;
-    if (setup_.capillary.on) done = compute_forces_impl<R, C, true>(kick, drift, steps, overlap_limit);
-    else done = compute_forces_impl<R, C, false>(kick, drift, steps, overlap_limit);
+    done = compute_forces_impl<R, decltype(c), decltype(b)>(kick, drift, steps, overlap_limit);
   });
   return done;
 }
@@ -228,7 +247,7 @@ inline int Simulation::wall_contact_slot(std::size_t i, std::size_t wi, Vec3& d,
   return slot;
 }
 
-template <RollingModel R, CohesionModel C>
+template <RollingModel R, class WallCoh>
 void Simulation::wall_forces_impl(std::size_t i, int thread, Vec3& f, Vec3& t, double& max_ov) {
   const double r = p_.radius[i];
   WallSlots& slots = p_.wall_contacts[i];
@@ -249,11 +268,12 @@ void Simulation::wall_forces_impl(std::size_t i, int thread, Vec3& f, Vec3& t, d
     geo.m_eff = p_.mass[i];
     geo.lever_i = dist;
     geo.lever_j = 0.0;
-    geo.cohesion_area = contact::wall_cohesion_area<C>(dist, r);
+    geo.cohesion_area = WallCoh::wall_area(dist, r);
     geo.rolling_inertia = contact::rolling_inertia_wall(p_.mass[i], r);
     const ContactMotion mo{packed_velocity(i), packed_omega(i), Vec3::Zero()};
-    const auto res = contact::evaluate_contact<R, C>(pc, geo, mo, slots[slot].history, setup_.dt_s,
-                                                     setup_.cohesion_reduces_limits);
+    double no_state = 0.0;  // wall contacts keep no model state (cohesion_model.hpp)
+    const auto res = contact::evaluate_contact_model<R, WallCoh>(pc, geo, mo, slots[slot].history, no_state,
+                                                                 setup_.dt_s, setup_.cohesion_reduces_limits);
     f += res.force_i;
     t += res.torque_i;
     thread_wall_f_[thread][wi] -= res.force_i;
@@ -261,7 +281,7 @@ void Simulation::wall_forces_impl(std::size_t i, int thread, Vec3& f, Vec3& t, d
   }
 }
 
-template <RollingModel R, CohesionModel C, bool Capillary>
+template <RollingModel R, class Coh, class Bridge>
 std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t steps, double overlap_limit) {
   if (steps > 1 && !(kick && drift)) throw std::logic_error("Simulation::advance: several steps need kick and drift");
   const std::size_t n = p_.size();
@@ -273,7 +293,9 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
   const bool reduce = setup_.cohesion_reduces_limits;
   const bool keep_shear = setup_.shear_memory_until_rebuild;
   const contact::CapillaryConstants cap = setup_.capillary;
-  const bool use_batch = !Capillary && contact::batch_supported(R, pc, Capillary);
+  constexpr bool kBeyondContact = Bridge::kReach == contact::Reach::kBeyondContact;
+  using WallCoh = typename Coh::Wall;
+  const bool use_batch = Coh::kBatch && WallCoh::kBatch && contact::batch_supported(R, pc, kBeyondContact);
   bool use_wall_batch = use_batch;
   for (const auto& wm : setup_.wall_materials) use_wall_batch = use_wall_batch && contact::batch_supported(R, wm, false);
   if (use_batch && thread_batch_.size() != static_cast<std::size_t>(nt)) thread_batch_.resize(static_cast<std::size_t>(nt));
@@ -437,7 +459,7 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
       std::int64_t bk[contact::kBatch];
       std::size_t count = 0;
       auto flush = [&]() {
-        contact::evaluate_contact_batch(R, C, pc, B, count, dt, reduce);
+        contact::evaluate_contact_batch(R, Coh::kId, pc, B, count, dt, reduce);
         for (std::size_t c = 0; c < count; ++c) {
           const auto i = static_cast<std::size_t>(bi[c]), j = static_cast<std::size_t>(bj[c]);
           ContactHistory& h = nlist_.history[static_cast<std::size_t>(bk[c])];
@@ -535,14 +557,14 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
         const double dist2 = dx.squaredNorm();
         ContactHistory& h = nlist_.history[static_cast<std::size_t>(k)];
         if (dist2 >= rsum * rsum) {
-          if constexpr (Capillary) {
-            unsigned char& bridge = nlist_.bridge[static_cast<std::size_t>(k)];
-            if (bridge) {
-              // A bridge outlives the contact: springs cleared as below, capillary force until rupture.
+          if constexpr (kBeyondContact) {
+            double& state = nlist_.state[static_cast<std::size_t>(k)];
+            if (Bridge::holds(state)) {
+              // A bridge outlives the contact: springs cleared as below, its force until it lets go.
               h.shear = Vec3::Zero();
               h.rolling = Vec3::Zero();
               const double dist = std::sqrt(dist2);
-              const double fc = contact::capillary_pair_force(cap, bridge, dist - rsum, ri, rj);
+              const double fc = Bridge::force(cap, state, dist - rsum, ri, rj);
               if (fc != 0.0) {
                 const Vec3 fi = (-fc / dist) * dx;
                 F[i] += fi;
@@ -550,6 +572,10 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
               }
               continue;
             }
+          }
+          if constexpr (Coh::kState) {  // a contact model's state ends with the contact
+            double& state = nlist_.state[static_cast<std::size_t>(k)];
+            if (state != 0.0) state = 0.0;
           }
           // Memory cleared at separation; test first, so entries that stay apart cost no store.
           if (keep_shear) {
@@ -568,14 +594,15 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
         geo.m_eff = contact::effective_mass(p_.mass[i], p_.mass[j]);
         geo.lever_i = ri - 0.5 * geo.delta;
         geo.lever_j = rj - 0.5 * geo.delta;
-        geo.cohesion_area = contact::pair_cohesion_area<C>(dist, ri, rj, geo.delta, geo.r_eff);
+        geo.cohesion_area = Coh::pair_area(dist, ri, rj, geo.delta, geo.r_eff);
         if constexpr (R == RollingModel::kEpsd)
           geo.rolling_inertia = contact::rolling_inertia(p_.mass[i], ri, p_.mass[j], rj);
         const ContactMotion mo{packed_velocity(i) - packed_velocity(j), packed_omega(i), packed_omega(j)};
-        const auto res = contact::evaluate_contact<R, C>(pc, geo, mo, h, dt, reduce);
-        if constexpr (Capillary) {
-          const double fc =
-              contact::capillary_pair_force(cap, nlist_.bridge[static_cast<std::size_t>(k)], -geo.delta, ri, rj);
+        double no_state = 0.0;
+        double& coh_state = Coh::kState ? nlist_.state[static_cast<std::size_t>(k)] : no_state;
+        const auto res = contact::evaluate_contact_model<R, Coh>(pc, geo, mo, h, coh_state, dt, reduce);
+        if constexpr (kBeyondContact) {
+          const double fc = Bridge::force(cap, nlist_.state[static_cast<std::size_t>(k)], -geo.delta, ri, rj);
           const Vec3 fi = res.force_i - fc * geo.n;
           F[i] += fi;
           (j < row_end ? F : Fx)[j] -= fi;
@@ -618,7 +645,7 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
       std::size_t count = 0, kicked = lo;
       std::vector<Vec3>& wall_f = thread_wall_f_[t_id];
       auto flush = [&]() {
-        contact::evaluate_contact_batch(R, C, pc, B, count, dt, reduce, true);
+        contact::evaluate_contact_batch(R, WallCoh::kId, pc, B, count, dt, reduce, true);
         for (std::size_t c = 0; c < count; ++c) {
           const auto i = static_cast<std::size_t>(bi[c]);
           bh[c]->shear = Vec3(B.sx[c], B.sy[c], B.sz[c]);
@@ -689,7 +716,7 @@ std::int64_t Simulation::compute_forces_impl(bool kick, bool drift, std::int64_t
     } else {
       for (std::size_t i = own_lo; i < own_hi; ++i) {
         reduce_threads(i);
-        if (wall_offsets_[i + 1] > wall_offsets_[i]) wall_forces_impl<R, C>(i, tid, p_.f[i], p_.t[i], max_ov);
+        if (wall_offsets_[i + 1] > wall_offsets_[i]) wall_forces_impl<R, WallCoh>(i, tid, p_.f[i], p_.t[i], max_ov);
         if (kick_now) kick_half(i);
       }
     }
@@ -816,7 +843,7 @@ void Simulation::save_state(std::ostream& out) const {
   w.vec(nlist_.offsets);
   w.vec(nlist_.neighbors);
   w.vec(nlist_.history);
-  w.vec(nlist_.bridge);  // empty unless capillary bridges are on
+  w.vec(nlist_.state);  // empty unless a chosen model keeps per-contact state
   w.vec(nlist_.thread_rows);
   w.vec(x_ref_);
   w.vec(wall_force_);
@@ -826,6 +853,7 @@ void Simulation::save_state(std::ostream& out) const {
 }
 
 void Simulation::load_state(std::istream& in) {
+  choose_models();  // model_state_, before the state's sizes are checked
   io::BinaryReader r(in);
   r.get(time_s_);
   r.get(steps_);
@@ -845,7 +873,7 @@ void Simulation::load_state(std::istream& in) {
   r.vec(nlist_.offsets);
   r.vec(nlist_.neighbors);
   r.vec(nlist_.history);
-  r.vec(nlist_.bridge);
+  r.vec(nlist_.state);
   r.vec(nlist_.thread_rows);
   r.vec(x_ref_);
   r.vec(wall_force_);
@@ -853,8 +881,9 @@ void Simulation::load_state(std::istream& in) {
   r.vec(active);
   if (active.size() != setup_.walls.size() || nlist_.thread_rows.size() != static_cast<std::size_t>(setup_.threads) + 1)
     throw IoError("checkpoint does not match this case (walls or thread count differ)");
-  if (setup_.capillary.on ? nlist_.bridge.size() != nlist_.neighbors.size() : !nlist_.bridge.empty())
-    throw IoError("checkpoint does not match this case (capillary bridges on in one, off in the other)");
+  if (model_state_ ? nlist_.state.size() != nlist_.neighbors.size() : !nlist_.state.empty())
+    throw IoError("checkpoint does not match this case (a cohesion model with per-contact state in one, not in the "
+                  "other)");
   // A checkpoint that passed its checksum but does not hold together (a bug, or a hand-made file) is refused here
   // rather than read out of bounds later.
   const std::size_t n = p_.id.size();

@@ -100,6 +100,7 @@ class Simulation {
   struct NoRefresh {};
   Simulation(SimulationSetup setup, Particles particles, NoRefresh);
   void init();
+  double choose_models();
   void rebuild();
   /// `set_ref`: also x_ref_ = x (a rebuild); a restored checkpoint keeps its x_ref_. Sizes xr_ and vm_.
   void build_wall_candidates(bool set_ref);
@@ -110,9 +111,10 @@ class Simulation {
   /// Stops after the drift of a step that needs a rebuild, or that follows a step whose overlap exceeded
   /// `overlap_limit` (drift_pending_ set; rebuild_pending_ when a rebuild is due). Returns the completed steps.
   std::int64_t advance(bool kick, bool drift, std::int64_t steps, double overlap_limit);
-  template <RollingModel R, CohesionModel C, bool Capillary>
+  /// `Coh`, `Bridge`: models of contact/cohesion_registry.hpp (the wall contacts use Coh::Wall).
+  template <RollingModel R, class Coh, class Bridge>
   std::int64_t compute_forces_impl(bool kick, bool drift, std::int64_t steps, double overlap_limit);
-  template <RollingModel R, CohesionModel C>
+  template <RollingModel R, class WallCoh>
   void wall_forces_impl(std::size_t i, int thread, Vec3& f, Vec3& t, double& max_ov);
   int wall_contact_slot(std::size_t i, std::size_t wi, Vec3& d, double& dist2);
 
@@ -121,8 +123,9 @@ class Simulation {
   NeighborList nlist_;
   NeighborScratch nscratch_;
   double cell_size_m_ = 1.0;
-  /// Pair list cutoff beyond R_i + R_j: the skin, or the largest capillary rupture distance if that is larger.
+  /// Pair list cutoff beyond R_i + R_j: the skin, or the reach of a bridge model if that is larger.
   double pair_reach_m_ = 0.0;
+  bool model_state_ = false;  ///< a chosen cohesion or bridge model keeps per-pair state (NeighborList::state)
   std::vector<Vec3> x_ref_;  ///< positions at the last rebuild
   /// Position and radius packed per particle (one 32-byte load per partner in the pair walk instead of two
   /// arrays). Within advance() this and vm_ hold the particles' position and velocities: copied from the particle

@@ -2,6 +2,7 @@ add_executable(solver_tests
   capillary_test.cpp
   candidate_rolling_test.cpp
   case_file_test.cpp
+  cohesion_registry_test.cpp
   contact_batch_test.cpp
   contact_invariance_test.cpp
   contact_memory_test.cpp

@@ -85,14 +85,14 @@ Expected scalar(const contact::PairConstants& pc, const Lane& l, bool wall, doub
 }
 
 template <RollingModel R, CohesionModel C>
-void check_family(BatchIsa isa, bool wall, bool reduce, int history_mode) {
+void check_family(BatchIsa isa, bool wall, bool reduce, RollingHistory history_mode) {
   test::Material m;
   m.friction = 0.5;
   m.rolling_friction = 0.3;
   m.restitution = 0.2;
   m.ced = 7e5;
   contact::PairConstants pc = test::constants(m, m);
-  pc.rolling_history_mode = history_mode;  // 0: rotation memory, 1: projected torque (contact.rolling_history)
+  pc.rolling_history = history_mode;  // the rotation or the projected torque (contact.rolling_history)
   const double dt = 1.35e-5;
   std::mt19937_64 rng(20261213 + static_cast<int>(R) * 7 + static_cast<int>(C) * 3 + (wall ? 1 : 0));
   // A full batch and a partial one: the vector loop's remainder lanes must agree too.
@@ -118,7 +118,7 @@ void check_family(BatchIsa isa, bool wall, bool reduce, int history_mode) {
     for (std::size_t c = 0; c < count; ++c) {
       const Expected e = scalar<R, C>(pc, lanes[c], wall, dt, reduce);
       INFO("isa " << contact::to_string(isa) << ", wall " << wall << ", reduce " << reduce << ", history "
-                  << history_mode << ", lane " << c << " of " << count);
+                  << to_string(history_mode) << ", lane " << c << " of " << count);
       const double got[] = {b.fx[c],  b.fy[c],  b.fz[c], b.tix[c], b.tiy[c],
                             b.tiz[c], b.sx[c], b.sy[c], b.sz[c],  b.ov[c]};
       const double want[] = {e.res.force_i.x(), e.res.force_i.y(), e.res.force_i.z(), e.res.torque_i.x(),
@@ -144,7 +144,7 @@ void check_family(BatchIsa isa, bool wall, bool reduce, int history_mode) {
 }
 
 template <RollingModel R>
-void check_rolling(BatchIsa isa, int history_mode = 0) {
+void check_rolling(BatchIsa isa, RollingHistory history_mode = RollingHistory::kRotation) {
   for (bool wall : {false, true})
     for (bool reduce : {false, true}) {
       check_family<R, CohesionModel::kNone>(isa, wall, reduce, history_mode);
@@ -163,8 +163,8 @@ TEST_CASE("batch kernel equals the scalar contact law bit for bit under every in
       continue;
     }
     check_rolling<RollingModel::kNone>(isa);
-    check_rolling<RollingModel::kEpsd2>(isa, 0);
-    check_rolling<RollingModel::kEpsd2>(isa, 1);
+    check_rolling<RollingModel::kEpsd2>(isa, RollingHistory::kRotation);
+    check_rolling<RollingModel::kEpsd2>(isa, RollingHistory::kTorqueProjected);
     ++tested;
   }
   CHECK(tested >= 1);

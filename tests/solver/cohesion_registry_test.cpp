@@ -1,0 +1,48 @@
+// The cohesion sub-model registry (contact/cohesion_registry.hpp): every listed model is a valid case value and
+// nothing else is; a value without a registry entry is an error naming the key and the allowed values, at case
+// loading and at simulation setup, never a silent run without cohesion.
+#include <catch2/catch.hpp>
+
+#include <string>
+
+#include "case/case_file.hpp"
+#include "contact/cohesion_registry.hpp"
+#include "core/errors.hpp"
+#include "test_support.hpp"
+
+using namespace dd;
+
+TEST_CASE("cohesion registry: names round-trip, unknown values are refused with the allowed ones",
+          "[contact][registry]") {
+  for (const auto& name : contact::model_names(contact::CohesionModels{})) {
+    const auto id = contact::parse_model<CohesionModel>("contact.cohesion_model", name, contact::CohesionModels{});
+    CHECK(std::string(to_string(id)) == name);
+  }
+  for (const auto& name : contact::model_names(contact::BridgeModels{})) {
+    const auto id = contact::parse_model<CapillaryModel>("contact.capillary_model", name, contact::BridgeModels{});
+    CHECK(std::string(to_string(id)) == name);
+  }
+  CHECK_THROWS_WITH(contact::parse_model<CohesionModel>("contact.cohesion_model", "jkr", contact::CohesionModels{}),
+                    Catch::Contains("contact.cohesion_model = \"jkr\"") && Catch::Contains("\"sjkr2\""));
+
+  const std::string small = std::string(DD_SOURCE_DIR) + "/data/cases/small.toml";
+  CHECK_THROWS_AS(load_case(small, {"contact.cohesion_model=jkr"}), ConfigError);
+  CHECK_THROWS_WITH(load_case(small, {"contact.cohesion_model=jkr"}),
+                    Catch::Contains("contact.cohesion_model") && Catch::Contains("\"sjkr\""));
+  CHECK(load_case(small, {"contact.cohesion_model=sjkr2"}).contact.cohesion_model == CohesionModel::kSjkr2);
+}
+
+TEST_CASE("a model value without a registry entry stops the simulation setup", "[contact][registry]") {
+  test::Material m;
+  auto setup = test::free_space(m, 1e-6, 0.1);
+  Particles p;
+  p.add(0, Vec3::Zero(), 0.002, 2500);
+  setup.cohesion = static_cast<CohesionModel>(99);  // as a new enum value would be without its registry line
+  CHECK_THROWS_AS(Simulation(setup, p), ConfigError);
+  CHECK_THROWS_WITH(Simulation(setup, p), Catch::Contains("contact.cohesion_model") && Catch::Contains("\"none\""));
+  setup.cohesion = CohesionModel::kSjkr;
+  setup.capillary.model = static_cast<CapillaryModel>(7);
+  CHECK_THROWS_WITH(Simulation(setup, p), Catch::Contains("contact.capillary_model") && Catch::Contains("\"willett\""));
+  setup.capillary.model = CapillaryModel::kNone;
+  CHECK_NOTHROW(Simulation(setup, p));
+}
