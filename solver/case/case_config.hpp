@@ -9,7 +9,7 @@
 namespace dd {
 
 enum class RollingModel { kNone, kCdt, kEpsd, kEpsd2 };
-enum class CohesionModel { kNone, kSjkr, kSjkr2 };
+enum class CohesionModel { kNone, kSjkr, kSjkr2, kLuding };
 /// Capillary liquid bridges between particles (candidate extension; contact/cohesion_capillary.hpp).
 enum class CapillaryModel { kNone, kWillett };
 /// What the EPSD/EPSD2 rolling spring stores between steps (docs/liggghts.md, "Energy").
@@ -56,6 +56,10 @@ struct ContactSpec {
   double capillary_surface_tension_n_m = 0.072;  ///< gamma, N/m (water)
   double capillary_contact_angle_deg = 0.0;      ///< theta, degrees
   double capillary_liquid_fraction = 0.01;       ///< phi: bridge volume = phi (V_i + V_j)/2
+  /// Luding's elasto-plastic adhesive contact (cohesion_model = "luding"; contact/cohesion_luding.hpp).
+  double luding_loading_stiffness_n_m = 1e4;    ///< k1, N/m
+  double luding_unloading_stiffness_n_m = 5e4;  ///< k2 >= k1, N/m
+  double luding_adhesion_stiffness_n_m = 0.0;   ///< kc, N/m; 0: plastic, no adhesion
 };
 
 /// Material of a wall group; -1 in aed_j_m3 means "same as CED" (the paper's choice).

@@ -236,6 +236,9 @@ CaseConfig build_config(toml::table& t) {
   k.capillary_surface_tension_n_m = num(t, "contact.capillary_surface_tension_n_m");
   k.capillary_contact_angle_deg = num(t, "contact.capillary_contact_angle_deg");
   k.capillary_liquid_fraction = num(t, "contact.capillary_liquid_fraction");
+  k.luding_loading_stiffness_n_m = num(t, "contact.luding_loading_stiffness_n_m");
+  k.luding_unloading_stiffness_n_m = num(t, "contact.luding_unloading_stiffness_n_m");
+  k.luding_adhesion_stiffness_n_m = num(t, "contact.luding_adhesion_stiffness_n_m");
   c.walls = read_wall(t, "walls", WallMaterial{});
   c.walls_upper_box = read_wall(t, "walls.upper_box", c.walls);
   c.walls_flaps = read_wall(t, "walls.flaps", c.walls);
@@ -299,6 +302,11 @@ void cross_check(const CaseConfig& c, const std::string& file, std::vector<std::
   if (a.lower_width_m < a.slot_width_m) err("apparatus.lower_width_m must be at least apparatus.slot_width_m");
   if (c.fill.settle_max_time_s < c.fill.settle_min_time_s)
     err("fill.settle_max_time_s must be at least fill.settle_min_time_s");
+  const auto& k = c.contact;
+  if (k.luding_unloading_stiffness_n_m < k.luding_loading_stiffness_n_m)
+    err("contact.luding_unloading_stiffness_n_m = " + std::to_string(k.luding_unloading_stiffness_n_m) +
+        " N/m must be at least contact.luding_loading_stiffness_n_m = " +
+        std::to_string(k.luding_loading_stiffness_n_m) + " N/m (unloading is stiffer than loading)");
 }
 
 }  // namespace

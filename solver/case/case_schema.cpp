@@ -70,7 +70,8 @@ std::vector<KeySpec> build() {
              "cohesive beds; docs/liggghts.md)"),
       opt("contact.rolling_viscous_damping", KeyKind::kDouble, "0.3", 0, 1, "EPSD viscous damping ratio eta_r"),
       choice("contact.cohesion_model", true, "", contact::model_names(contact::CohesionModels{}),
-             "cohesion (LIGGGHTS cohesion sjkr/sjkr2)"),
+             "cohesion (LIGGGHTS cohesion sjkr/sjkr2; luding: Luding's elasto-plastic adhesive contact, "
+             "docs/physics.md)"),
       req("contact.ced_j_m3", KeyKind::kDouble, 0, 1e9, "cohesion energy density CED, J/m3"),
       opt("contact.cohesion_reduces_limits", KeyKind::kBool, "false", -kInf, kInf,
           "if true the Coulomb and rolling limits use Hertz+damping minus cohesion (LIGGGHTS tangential_reduce on)"),
@@ -94,6 +95,14 @@ std::vector<KeySpec> build() {
       opt("contact.capillary_liquid_fraction", KeyKind::kDouble, "0.01", 0, 0.2,
           "candidate: bridge liquid volume V = phi (V_i + V_j)/2 as a fraction phi of the particle volumes "
           "(LIGGGHTS' liquid volume per bridge)", true),
+      opt("contact.luding_loading_stiffness_n_m", KeyKind::kDouble, "1e4", 0, 1e9,
+          "cohesion_model = \"luding\": loading stiffness k1 of the particle pairs' normal spring, N/m", true),
+      opt("contact.luding_unloading_stiffness_n_m", KeyKind::kDouble, "5e4", 0, 1e9,
+          "cohesion_model = \"luding\": unloading and re-loading stiffness k2, N/m; at least k1 (k1 = k2: elastic)",
+          true),
+      opt("contact.luding_adhesion_stiffness_n_m", KeyKind::kDouble, "0.0", 0, 1e9,
+          "cohesion_model = \"luding\": adhesion stiffness kc, N/m: pull-off force kc (k2-k1)/(k2+kc) delta_max; 0 "
+          "= plastic without adhesion"),
   };
   for (auto& k : wall_group("walls", true)) s.push_back(k);
   for (const char* g : {"walls.upper_box", "walls.flaps", "walls.lower_box"})

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "contact/cohesion_capillary.hpp"
+#include "contact/cohesion_luding.hpp"
 #include "contact/cohesion_model.hpp"
 #include "contact/cohesion_sjkr.hpp"
 #include "core/errors.hpp"
@@ -16,7 +17,7 @@ template <class... M>
 struct ModelList {};
 
 /// contact.cohesion_model
-using CohesionModels = ModelList<NoCohesion, SjkrCohesion, Sjkr2Cohesion>;
+using CohesionModels = ModelList<NoCohesion, SjkrCohesion, Sjkr2Cohesion, LudingCohesion>;
 /// contact.capillary_model
 using BridgeModels = ModelList<NoBridge, WillettBridge>;
 

@@ -50,6 +50,10 @@ struct PairConstants {
   RollingHistory rolling_history = RollingHistory::kRotation;
   /// w of the rolling limit mu_r R* (F + w F_coh) (contact.rolling_cohesion_weight; 0 = base model).
   double rolling_cohesion_weight = 0.0;
+  /// Luding's contact (contact/cohesion_luding.hpp): loading, unloading and adhesion stiffness k1, k2, kc, N/m.
+  double luding_k1_n_m = 0.0;
+  double luding_k2_n_m = 0.0;
+  double luding_kc_n_m = 0.0;
 };
 
 }  // namespace dd::contact

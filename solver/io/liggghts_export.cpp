@@ -107,6 +107,9 @@ std::vector<LiggghtsSizeClass> liggghts_size_classes(const ParticleSpec& p, int 
 /// hysteresis. Refuse rather than export a different model.
 static void check_exportable(const CaseConfig& c) {
   const auto& k = c.contact;
+  if (k.cohesion_model == CohesionModel::kLuding)
+    throw ConfigError("--export-liggghts: contact.cohesion_model = \"luding\" has no LIGGGHTS 3.8 equivalent; use "
+                      "\"sjkr\", \"sjkr2\" or \"none\" to export");
   if (capillary_constants(c).on)
     throw ConfigError("--export-liggghts: contact.capillary_model = \"willett\" (with "
                       "contact.capillary_surface_tension_n_m > 0) has no LIGGGHTS 3.8 equivalent; set "

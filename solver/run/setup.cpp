@@ -32,6 +32,9 @@ contact::PairConstants particle_pair_constants(const CaseConfig& c) {
   pc.ced_j_m3 = c.contact.cohesion_model == CohesionModel::kNone ? 0.0 : c.contact.ced_j_m3;
   pc.rolling_history = c.contact.rolling_history;
   pc.rolling_cohesion_weight = c.contact.rolling_cohesion_weight;
+  pc.luding_k1_n_m = c.contact.luding_loading_stiffness_n_m;
+  pc.luding_k2_n_m = c.contact.luding_unloading_stiffness_n_m;
+  pc.luding_kc_n_m = c.contact.luding_adhesion_stiffness_n_m;
   return pc;
 }
 
@@ -56,8 +59,28 @@ contact::CapillaryConstants capillary_constants(const CaseConfig& c) {
                                       k.capillary_contact_angle_deg, k.capillary_liquid_fraction);
 }
 
+/// Luding's springs are linear: the time step must resolve the stiffest branch (k2 or kc) of the lightest pair,
+/// whose half period is pi sqrt(m*/k); 1/10 of it, as the Rayleigh fraction does for Hertz.
+void check_luding_time_step(const CaseConfig& c) {
+  const auto& k = c.contact;
+  const double stiffness = std::max(k.luding_unloading_stiffness_n_m, k.luding_adhesion_stiffness_n_m);
+  const double r = min_radius(c.particles);
+  const double m_eff = 0.5 * c.particles.density_kg_m3 * 4.0 / 3.0 * M_PI * r * r * r;
+  const double limit = 0.1 * M_PI * std::sqrt(m_eff / stiffness);
+  const double dt = choose_time_step(c).dt_s;
+  if (dt > limit) {
+    std::ostringstream os;
+    os << "contact.cohesion_model = \"luding\": the time step " << dt << " s exceeds 1/10 of the half period "
+       << "pi sqrt(m*/k) of the stiffest spring (k = " << stiffness << " N/m, contact.luding_unloading_stiffness_n_m "
+       << "or contact.luding_adhesion_stiffness_n_m, m* = " << m_eff << " kg of the smallest pair): use time.dt_s <= "
+       << limit << " s or softer springs";
+    throw ConfigError(os.str());
+  }
+}
+
 void check_cohesion_stability(const CaseConfig& c) {
   if (c.contact.cohesion_model == CohesionModel::kNone) return;
+  if (c.contact.cohesion_model == CohesionModel::kLuding) check_luding_time_step(c);
   const bool sjkr2 = c.contact.cohesion_model == CohesionModel::kSjkr2;
   const double limit = c.guards.implosion_overlap_limit;
   auto check = [&](const char* what, double ced, double e_star, double youngs) {
@@ -71,7 +94,8 @@ void check_cohesion_stability(const CaseConfig& c) {
     }
   };
   const auto pp = particle_pair_constants(c);
-  check("CED", pp.ced_j_m3, pp.e_star, c.particles.youngs_modulus_pa);
+  // Luding's pairs have no SJKR force (their walls do: AED).
+  if (c.contact.cohesion_model != CohesionModel::kLuding) check("CED", pp.ced_j_m3, pp.e_star, c.particles.youngs_modulus_pa);
   for (const WallMaterial* w : {&c.walls_upper_box, &c.walls_flaps, &c.walls_lower_box}) {
     const auto pw = wall_pair_constants(c, *w);
     check("AED", pw.ced_j_m3, pw.e_star, w->youngs_modulus_pa);

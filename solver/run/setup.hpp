@@ -20,7 +20,8 @@ contact::PairConstants wall_pair_constants(const CaseConfig& c, const WallMateri
 contact::CapillaryConstants capillary_constants(const CaseConfig& c);
 
 /// Refuses cases whose SJKR equilibrium overlap (Hertz against CED*A) exceeds guards.implosion_overlap_limit,
-/// for particle pairs (CED) and particle-wall contacts (AED). Throws PhysicsError naming CED/AED, E and the limit.
+/// for particle pairs (CED) and particle-wall contacts (AED). Throws PhysicsError naming CED/AED, E and the limit;
+/// with cohesion_model = "luding", ConfigError when the time step does not resolve Luding's stiffest spring.
 void check_cohesion_stability(const CaseConfig& c);
 
 /// What a case will need, estimated before any work: particles (fill.particle_count or the fill volume at the

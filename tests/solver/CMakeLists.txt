@@ -13,6 +13,7 @@ add_executable(solver_tests
   hertz_impact_test.cpp
   liggghts_io_test.cpp
   liggghts_packing_test.cpp
+  luding_test.cpp
   neighbor_list_test.cpp
   oblique_impact_test.cpp
   restitution_test.cpp
