@@ -5,10 +5,10 @@
 
 #include <string>
 
-#include "case/case_file.hpp"
-#include "contact/cohesion_registry.hpp"
-#include "core/errors.hpp"
-#include "test_support.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/contact/cohesion_registry.hpp"
+#include "solver/core/errors.hpp"
+#include "tests/solver/test_support.hpp"
 
 using namespace dd;
 

@@ -11,12 +11,12 @@
 #include <sys/wait.h>
 #include <vector>
 
-#include "case/case_file.hpp"
-#include "contact/contact_law.hpp"
-#include "core/errors.hpp"
-#include "io/h5.hpp"
-#include "run/setup.hpp"
-#include "test_support.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/contact/contact_law.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/h5.hpp"
+#include "solver/run/setup.hpp"
+#include "tests/solver/test_support.hpp"
 
 using namespace dd;
 namespace fs = std::filesystem;
