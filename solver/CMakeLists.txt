@@ -15,8 +15,8 @@ add_library(dd_solver
   sim/neighbor_list.cpp
   sim/particles.cpp
   sim/simulation.cpp)
-# The repository root, for "solver/..." from every other folder; solver/ itself, for the solver's own includes.
-target_include_directories(dd_solver PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
+# The repository root: every include in the tree is written from it ("solver/...", "postproc/...", "calib/...").
+target_include_directories(dd_solver PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(dd_solver PRIVATE DD_VERSION="${DD_VERSION}")
 target_link_libraries(dd_solver
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX ${HDF5_C_LIBRARIES}

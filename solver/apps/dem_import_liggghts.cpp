@@ -6,12 +6,12 @@
 #include <filesystem>
 #include <iostream>
 
-#include "case/case_file.hpp"
-#include "core/errors.hpp"
-#include "geometry/frame.hpp"
-#include "io/liggghts_import.hpp"
-#include "io/run_file.hpp"
-#include "io/safe_file.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/geometry/frame.hpp"
+#include "solver/io/liggghts_import.hpp"
+#include "solver/io/run_file.hpp"
+#include "solver/io/safe_file.hpp"
 
 namespace {
 

@@ -9,13 +9,13 @@
 #include <iostream>
 #include <thread>
 
-#include "case/case_file.hpp"
-#include "core/errors.hpp"
-#include "io/liggghts_export.hpp"
-#include "io/safe_file.hpp"
-#include "run/drawdown_run.hpp"
-#include "run/setup.hpp"
-#include "sim/insertion.hpp"
+#include "solver/case/case_file.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/liggghts_export.hpp"
+#include "solver/io/safe_file.hpp"
+#include "solver/run/drawdown_run.hpp"
+#include "solver/run/setup.hpp"
+#include "solver/sim/insertion.hpp"
 
 namespace {
 

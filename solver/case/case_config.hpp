@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "geometry/apparatus_geometry.hpp"
+#include "solver/geometry/apparatus_geometry.hpp"
 
 namespace dd {
 

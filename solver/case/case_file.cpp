@@ -1,14 +1,14 @@
-#include "case/case_file.hpp"
+#include "solver/case/case_file.hpp"
 
 #include <cmath>
 #include <fstream>
 #include <sstream>
 #include <toml++/toml.h>
 
-#include "case/case_schema.hpp"
-#include "contact/cohesion_registry.hpp"
-#include "core/errors.hpp"
-#include "io/safe_file.hpp"
+#include "solver/case/case_schema.hpp"
+#include "solver/contact/cohesion_registry.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/safe_file.hpp"
 
 namespace dd {
 namespace {

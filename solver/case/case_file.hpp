@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-#include "case/case_config.hpp"
+#include "solver/case/case_config.hpp"
 
 namespace dd {
 

@@ -1,6 +1,6 @@
-#include "case/case_schema.hpp"
+#include "solver/case/case_schema.hpp"
 
-#include "contact/cohesion_registry.hpp"
+#include "solver/contact/cohesion_registry.hpp"
 
 namespace dd {
 namespace {

@@ -13,8 +13,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "case/case_config.hpp"
-#include "contact/cohesion_model.hpp"
+#include "solver/case/case_config.hpp"
+#include "solver/contact/cohesion_model.hpp"
 
 namespace dd::contact {
 

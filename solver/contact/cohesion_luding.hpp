@@ -10,8 +10,8 @@
 /// delta_max = (k2 + kc)/(k2 - k1) delta, so that re-loading from there takes the k2 branch through the current
 /// point. The spring replaces the Hertz elastic force of particle pairs; the damping, the tangential spring and the
 /// rolling resistance are those of the base model. Particle-wall contacts keep SJKR adhesion with walls.aed_j_m3.
-#include "contact/cohesion_model.hpp"
-#include "contact/cohesion_sjkr.hpp"
+#include "solver/contact/cohesion_model.hpp"
+#include "solver/contact/cohesion_sjkr.hpp"
 
 namespace dd::contact {
 

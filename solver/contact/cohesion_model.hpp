@@ -17,9 +17,9 @@
 ///   kName, kReach   Reach::kBeyondContact: a bridge may act across a gap, so the neighbour list reaches as far
 ///   kState          as above (the bridge flag)
 ///   on(c), reach_m(c, r_max), touching_force(c, state, gap, r_i, r_j), apart_force(...): see WillettBridge
-#include "case/case_config.hpp"
-#include "contact/effective_properties.hpp"
-#include "core/vec.hpp"
+#include "solver/case/case_config.hpp"
+#include "solver/contact/effective_properties.hpp"
+#include "solver/core/vec.hpp"
 
 namespace dd::contact {
 

@@ -5,11 +5,11 @@
 #include <string>
 #include <vector>
 
-#include "contact/cohesion_capillary.hpp"
-#include "contact/cohesion_luding.hpp"
-#include "contact/cohesion_model.hpp"
-#include "contact/cohesion_sjkr.hpp"
-#include "core/errors.hpp"
+#include "solver/contact/cohesion_capillary.hpp"
+#include "solver/contact/cohesion_luding.hpp"
+#include "solver/contact/cohesion_model.hpp"
+#include "solver/contact/cohesion_sjkr.hpp"
+#include "solver/core/errors.hpp"
 
 namespace dd::contact {
 

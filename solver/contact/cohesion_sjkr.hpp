@@ -2,7 +2,7 @@
 /// Simplified JKR cohesion (LIGGGHTS cohesion_model_sjkr / sjkr2): F = CED * A, attractive, contact only.
 #include <cmath>
 
-#include "contact/cohesion_model.hpp"
+#include "solver/contact/cohesion_model.hpp"
 
 namespace dd::contact {
 

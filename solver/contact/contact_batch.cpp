@@ -1,6 +1,6 @@
-#include "contact/contact_batch.hpp"
+#include "solver/contact/contact_batch.hpp"
 
-#include "contact/contact_law.hpp"
+#include "solver/contact/contact_law.hpp"
 
 #include <atomic>
 #include <cmath>

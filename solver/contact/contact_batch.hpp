@@ -8,8 +8,8 @@
 #include <cstddef>
 #include <optional>
 
-#include "case/case_config.hpp"
-#include "contact/effective_properties.hpp"
+#include "solver/case/case_config.hpp"
+#include "solver/contact/effective_properties.hpp"
 
 namespace dd::contact {
 

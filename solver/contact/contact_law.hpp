@@ -7,15 +7,15 @@
 #include <tuple>
 #include <type_traits>
 
-#include "case/case_config.hpp"
-#include "contact/cohesion_registry.hpp"
-#include "contact/effective_properties.hpp"
-#include "contact/lane_vec.hpp"
-#include "contact/normal_hertz.hpp"
-#include "contact/rolling_cdt.hpp"
-#include "contact/rolling_epsd.hpp"
-#include "contact/rolling_epsd2.hpp"
-#include "contact/tangential_history.hpp"
+#include "solver/case/case_config.hpp"
+#include "solver/contact/cohesion_registry.hpp"
+#include "solver/contact/effective_properties.hpp"
+#include "solver/contact/lane_vec.hpp"
+#include "solver/contact/normal_hertz.hpp"
+#include "solver/contact/rolling_cdt.hpp"
+#include "solver/contact/rolling_epsd.hpp"
+#include "solver/contact/rolling_epsd2.hpp"
+#include "solver/contact/tangential_history.hpp"
 
 namespace dd::contact {
 

@@ -2,7 +2,7 @@
 /// Mixing rules of Hertz-Mindlin contacts as LIGGGHTS 3.8 defines them (docs/physics.md).
 #include <cmath>
 
-#include "case/case_config.hpp"
+#include "solver/case/case_config.hpp"
 
 namespace dd::contact {
 

@@ -5,7 +5,7 @@
 /// textbook cross product, component-wise sums and scalings), so Vec3 code and L3 code round alike.
 #include <cmath>
 
-#include "core/vec.hpp"
+#include "solver/core/vec.hpp"
 
 namespace dd::contact {
 

@@ -2,7 +2,7 @@
 /// Hertz normal force with restitution damping (LIGGGHTS normal_model_hertz; Johnson 1985 eq. 4.22-4.23).
 #include <cmath>
 
-#include "core/vec.hpp"
+#include "solver/core/vec.hpp"
 
 namespace dd::contact {
 

@@ -1,6 +1,6 @@
 #pragma once
 /// Constant directional torque rolling resistance (LIGGGHTS rolling_friction cdt; Ai et al. 2011 model A).
-#include "contact/lane_vec.hpp"
+#include "solver/contact/lane_vec.hpp"
 
 namespace dd::contact {
 

@@ -3,7 +3,7 @@
 /// Wensrich & Katterfeld 2012).
 #include <cmath>
 
-#include "contact/lane_vec.hpp"
+#include "solver/contact/lane_vec.hpp"
 
 namespace dd::contact {
 

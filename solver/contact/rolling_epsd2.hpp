@@ -1,6 +1,6 @@
 #pragma once
 /// EPSD2 rolling resistance (LIGGGHTS rolling_friction epsd2): the EPSD spring with k_r = k_t R*^2, no damping.
-#include "contact/rolling_epsd.hpp"
+#include "solver/contact/rolling_epsd.hpp"
 
 namespace dd::contact {
 

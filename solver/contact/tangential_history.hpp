@@ -2,7 +2,7 @@
 /// Mindlin tangential spring with history and a Coulomb cap (LIGGGHTS tangential_model_history).
 #include <cmath>
 
-#include "contact/lane_vec.hpp"
+#include "solver/contact/lane_vec.hpp"
 
 namespace dd::contact {
 

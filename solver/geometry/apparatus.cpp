@@ -1,4 +1,4 @@
-#include "geometry/apparatus.hpp"
+#include "solver/geometry/apparatus.hpp"
 
 #include <algorithm>
 

@@ -2,8 +2,8 @@
 /// The draw-down apparatus as walls (docs/coordinates-and-run-file.md).
 #include <vector>
 
-#include "geometry/apparatus_geometry.hpp"
-#include "geometry/wall.hpp"
+#include "solver/geometry/apparatus_geometry.hpp"
+#include "solver/geometry/wall.hpp"
 
 namespace dd {
 

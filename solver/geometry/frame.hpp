@@ -6,8 +6,8 @@
 #include <optional>
 #include <string>
 
-#include "core/vec.hpp"
-#include "geometry/apparatus_geometry.hpp"
+#include "solver/core/vec.hpp"
+#include "solver/geometry/apparatus_geometry.hpp"
 
 namespace dd {
 

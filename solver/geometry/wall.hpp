@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "core/vec.hpp"
+#include "solver/core/vec.hpp"
 
 namespace dd {
 

@@ -7,7 +7,7 @@
 #include <type_traits>
 #include <vector>
 
-#include "core/errors.hpp"
+#include "solver/core/errors.hpp"
 
 namespace dd::io {
 

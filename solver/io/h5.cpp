@@ -1,10 +1,10 @@
-#include "io/h5.hpp"
+#include "solver/io/h5.hpp"
 
 #include <unistd.h>
 
 #include <atomic>
 
-#include "core/errors.hpp"
+#include "solver/core/errors.hpp"
 
 namespace dd::h5 {
 namespace {

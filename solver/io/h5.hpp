@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "core/vec.hpp"
+#include "solver/core/vec.hpp"
 
 namespace dd::h5 {
 

@@ -1,4 +1,4 @@
-#include "io/liggghts_export.hpp"
+#include "solver/io/liggghts_export.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,13 +7,13 @@
 #include <fstream>
 #include <sstream>
 
-#include "core/errors.hpp"
-#include "io/run_file.hpp"
-#include "io/safe_file.hpp"
-#include "geometry/apparatus.hpp"
-#include "run/setup.hpp"
-#include "sim/insertion.hpp"
-#include "sim/simulation.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/run_file.hpp"
+#include "solver/io/safe_file.hpp"
+#include "solver/geometry/apparatus.hpp"
+#include "solver/run/setup.hpp"
+#include "solver/sim/insertion.hpp"
+#include "solver/sim/simulation.hpp"
 
 namespace dd::io {
 namespace {

@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "case/case_config.hpp"
-#include "geometry/wall.hpp"
-#include "sim/particles.hpp"
+#include "solver/case/case_config.hpp"
+#include "solver/geometry/wall.hpp"
+#include "solver/sim/particles.hpp"
 
 namespace dd::io {
 

@@ -1,4 +1,4 @@
-#include "io/liggghts_import.hpp"
+#include "solver/io/liggghts_import.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -11,9 +11,9 @@
 #include <numeric>
 #include <sstream>
 
-#include "core/errors.hpp"
-#include "run/setup.hpp"
-#include "sim/insertion.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/run/setup.hpp"
+#include "solver/sim/insertion.hpp"
 
 namespace dd::io {
 namespace {

@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "case/case_config.hpp"
-#include "io/run_file.hpp"
-#include "run/drawdown_run.hpp"
+#include "solver/case/case_config.hpp"
+#include "solver/io/run_file.hpp"
+#include "solver/run/drawdown_run.hpp"
 
 namespace dd::io {
 

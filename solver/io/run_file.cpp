@@ -1,4 +1,4 @@
-#include "io/run_file.hpp"
+#include "solver/io/run_file.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -6,10 +6,10 @@
 #include <fstream>
 #include <sstream>
 
-#include "core/errors.hpp"
-#include "io/h5.hpp"
-#include "io/safe_file.hpp"
-#include "sim/insertion.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/h5.hpp"
+#include "solver/io/safe_file.hpp"
+#include "solver/sim/insertion.hpp"
 
 #ifndef DD_VERSION
 #define DD_VERSION "unknown"

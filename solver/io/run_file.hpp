@@ -2,9 +2,9 @@
 /// The run file (HDF5; layout in docs/coordinates-and-run-file.md) and the settled-packing file.
 #include <string>
 
-#include "case/case_config.hpp"
-#include "run/drawdown_run.hpp"
-#include "sim/particles.hpp"
+#include "solver/case/case_config.hpp"
+#include "solver/run/drawdown_run.hpp"
+#include "solver/sim/particles.hpp"
 
 namespace dd::io {
 

@@ -1,4 +1,4 @@
-#include "io/safe_file.hpp"
+#include "solver/io/safe_file.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -9,7 +9,7 @@
 #include <cstring>
 #include <filesystem>
 
-#include "core/errors.hpp"
+#include "solver/core/errors.hpp"
 
 namespace dd::io {
 namespace fs = std::filesystem;

@@ -1,4 +1,4 @@
-#include "run/drawdown_run.hpp"
+#include "solver/run/drawdown_run.hpp"
 
 #include <unistd.h>
 
@@ -13,12 +13,12 @@
 #include <memory>
 #include <sstream>
 
-#include "core/errors.hpp"
-#include "io/binary_stream.hpp"
-#include "io/run_file.hpp"
-#include "io/safe_file.hpp"
-#include "run/setup.hpp"
-#include "sim/insertion.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/binary_stream.hpp"
+#include "solver/io/run_file.hpp"
+#include "solver/io/safe_file.hpp"
+#include "solver/run/setup.hpp"
+#include "solver/sim/insertion.hpp"
 
 namespace dd {
 namespace {

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "case/case_config.hpp"
-#include "core/vec.hpp"
+#include "solver/case/case_config.hpp"
+#include "solver/core/vec.hpp"
 
 namespace dd {
 

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <cstdint>
 
-#include "case/case_config.hpp"
-#include "run/setup.hpp"
-#include "sim/insertion.hpp"
-#include "sim/simulation.hpp"
+#include "solver/case/case_config.hpp"
+#include "solver/run/setup.hpp"
+#include "solver/sim/insertion.hpp"
+#include "solver/sim/simulation.hpp"
 
 namespace dd::bed {
 

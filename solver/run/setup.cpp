@@ -1,4 +1,4 @@
-#include "run/setup.hpp"
+#include "solver/run/setup.hpp"
 
 #include <unistd.h>
 
@@ -6,8 +6,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "core/errors.hpp"
-#include "sim/insertion.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/sim/insertion.hpp"
 
 namespace dd {
 

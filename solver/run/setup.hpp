@@ -1,8 +1,8 @@
 #pragma once
 /// From a validated case to the integrator's setup: mixing rules, time step, apparatus walls, pre-run checks.
-#include "case/case_config.hpp"
-#include "geometry/apparatus.hpp"
-#include "sim/simulation.hpp"
+#include "solver/case/case_config.hpp"
+#include "solver/geometry/apparatus.hpp"
+#include "solver/sim/simulation.hpp"
 
 namespace dd {
 

@@ -1,9 +1,9 @@
-#include "sim/insertion.hpp"
+#include "solver/sim/insertion.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "core/errors.hpp"
+#include "solver/core/errors.hpp"
 
 namespace dd {
 

@@ -2,8 +2,8 @@
 /// Seeded filling of the upper box without overlap.
 #include <cstdint>
 
-#include "case/case_config.hpp"
-#include "sim/particles.hpp"
+#include "solver/case/case_config.hpp"
+#include "solver/sim/particles.hpp"
 
 namespace dd {
 

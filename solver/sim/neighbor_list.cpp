@@ -1,4 +1,4 @@
-#include "sim/neighbor_list.hpp"
+#include "solver/sim/neighbor_list.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include <omp.h>
 
-#include "core/errors.hpp"
+#include "solver/core/errors.hpp"
 
 namespace dd {
 

@@ -3,9 +3,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "contact/contact_law.hpp"
-#include "geometry/wall.hpp"
-#include "sim/particles.hpp"
+#include "solver/contact/contact_law.hpp"
+#include "solver/geometry/wall.hpp"
+#include "solver/sim/particles.hpp"
 
 namespace dd {
 

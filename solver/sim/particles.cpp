@@ -1,4 +1,4 @@
-#include "sim/particles.hpp"
+#include "solver/sim/particles.hpp"
 
 #include <utility>
 

@@ -5,8 +5,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "contact/contact_law.hpp"
-#include "core/vec.hpp"
+#include "solver/contact/contact_law.hpp"
+#include "solver/core/vec.hpp"
 
 namespace dd {
 

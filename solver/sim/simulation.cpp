@@ -1,4 +1,4 @@
-#include "sim/simulation.hpp"
+#include "solver/sim/simulation.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,9 +9,9 @@
 
 #include <omp.h>
 
-#include "contact/contact_batch.hpp"
-#include "core/errors.hpp"
-#include "io/binary_stream.hpp"
+#include "solver/contact/contact_batch.hpp"
+#include "solver/core/errors.hpp"
+#include "solver/io/binary_stream.hpp"
 
 namespace dd {
 

@@ -5,13 +5,13 @@
 #include <iosfwd>
 #include <vector>
 
-#include "case/case_config.hpp"
-#include "contact/contact_batch.hpp"
-#include "contact/effective_properties.hpp"
-#include "geometry/wall.hpp"
-#include "sim/neighbor_list.hpp"
-#include "sim/particles.hpp"
-#include "sim/team_barrier.hpp"
+#include "solver/case/case_config.hpp"
+#include "solver/contact/contact_batch.hpp"
+#include "solver/contact/effective_properties.hpp"
+#include "solver/geometry/wall.hpp"
+#include "solver/sim/neighbor_list.hpp"
+#include "solver/sim/particles.hpp"
+#include "solver/sim/team_barrier.hpp"
 
 namespace dd {
 
