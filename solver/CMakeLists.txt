@@ -14,7 +14,8 @@ add_library(dd_solver
   sim/insertion.cpp
   sim/neighbor_list.cpp
   sim/particles.cpp
-  sim/simulation.cpp)
+  sim/simulation.cpp
+  sim/time_step.cpp)
 # The repository root: every include in the tree is written from it ("solver/...", "postproc/...", "calib/...").
 target_include_directories(dd_solver PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(dd_solver PRIVATE DD_VERSION="${DD_VERSION}")

@@ -35,7 +35,7 @@ __attribute__((always_inline)) inline void batch_lane(const PairConstants& pc, C
   g.n = unit_normal(d, dist);
   double ov;
   if constexpr (!Wall) {
-    // compute_forces_impl: pair geometry
+    // TimeStep::pair_forces_scalar (sim/time_step.cpp): pair geometry
     const double rj = b.rj[l];
     g.delta = ri + rj - dist;
     g.r_eff = effective_radius(ri, rj);

@@ -111,9 +111,10 @@ class Simulation {
   /// Stops after the drift of a step that needs a rebuild, or that follows a step whose overlap exceeded
   /// `overlap_limit` (drift_pending_ set; rebuild_pending_ when a rebuild is due). Returns the completed steps.
   std::int64_t advance(bool kick, bool drift, std::int64_t steps, double overlap_limit);
-  /// `Coh`, `Bridge`: models of contact/cohesion_registry.hpp (the wall contacts use Coh::Wall).
+  /// One call of advance(), stage by stage (sim/time_step.cpp). `Coh`, `Bridge`: models of
+  /// contact/cohesion_registry.hpp (the wall contacts use Coh::Wall).
   template <RollingModel R, class Coh, class Bridge>
-  std::int64_t compute_forces_impl(bool kick, bool drift, std::int64_t steps, double overlap_limit);
+  class TimeStep;
   template <RollingModel R, class WallCoh>
   void wall_forces_impl(std::size_t i, int thread, Vec3& f, Vec3& t, double& max_ov);
   int wall_contact_slot(std::size_t i, std::size_t wi, Vec3& d, double& dist2);
@@ -161,7 +162,7 @@ class Simulation {
     double v[2];
   };
   std::vector<OverlapSlot> thread_overlap_;
-  TeamBarrier barrier_;  ///< the barriers of a step inside compute_forces_impl's region
+  TeamBarrier barrier_;  ///< the barriers of a step inside TimeStep's region
   std::vector<std::vector<Vec3>> thread_wall_f_;
   std::vector<Vec3> wall_force_;
   double time_s_ = 0.0;

@@ -69,7 +69,7 @@ Expected scalar(const contact::PairConstants& pc, const Lane& l, bool wall, doub
     geo.lever_i = dist;
     geo.lever_j = 0.0;
     geo.cohesion_area = contact::wall_cohesion_area<C>(dist, l.ri);
-  } else {  // as the scalar pair loop of Simulation::compute_forces_impl
+  } else {  // as the scalar pair loop of Simulation::TimeStep (sim/time_step.cpp)
     geo.delta = l.ri + l.rj - dist;
     geo.r_eff = contact::effective_radius(l.ri, l.rj);
     geo.m_eff = contact::effective_mass(l.mi, l.mj);
