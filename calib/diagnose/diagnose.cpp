@@ -292,34 +292,173 @@ void pool_angle_delta(const std::vector<Datum>& data, AngleDelta mode, const std
   }
 }
 
-Diagnosis diagnose(const DiagnoseInputs& in) {
-  const DiagnoseConfig cfg = read_diagnose_config(in.config_file);
-  const Measurements meas = read_measurements(in.measurements_file);
-  const BaseSweep base = read_base_sweep(in.base_sweep_dir);
-  Diagnosis d;
-  d.config_file = in.config_file;
-  d.angle_delta = cfg.angle_delta;
-  d.measurements_file = in.measurements_file;
-  d.base_sweep_dir = in.base_sweep_dir;
-  d.base_keys = base.keys;
-  for (size_t k = 0; k < base.keys.size(); ++k) d.base_axes[base.keys[k]] = base.axes[k];
-  d.tied = base.tied;
-  d.fixed = base.fixed;
-  d.base_seeds_per_node = base.seeds_per_node;
-  d.confirm_seeds_per_point = static_cast<int>(cfg.confirm_seeds.size());
-  fs::create_directories(in.out_dir);
-  const size_t nk = base.keys.size();
+namespace {
 
-  // Data and base surfaces.
-  std::vector<GridSurface> surf;
-  for (size_t oi = 0; oi < meas.openings.size(); ++oi) {
-    const auto& om = meas.openings[oi];
+// One run of the loop: each stage a member, in the order diagnose() calls them; the members are what the stages
+// hand on. docs/diagnose.md "Method" numbers the stages as the comments do.
+class Loop {
+ public:
+  explicit Loop(const DiagnoseInputs& in);
+  Diagnosis run();
+
+ private:
+  using Predict = std::function<double(size_t, const std::vector<double>&)>;
+  using RunLookup = std::function<const RunRecord*(const Assignment&)>;
+  using PairedLookup = std::function<const RunRecord*(double slot, int seed)>;
+  /// A candidate's measured change of every datum: strengths (sorted, distinct) and the deltas at each.
+  struct DeltaCurve {
+    std::vector<double> strength;
+    std::vector<std::vector<double>> delta;
+  };
+  struct Fit {
+    ModelFit fit;
+    std::vector<double> x;
+  };
+
+  void gather_data();
+  void fit_base_optimum();
+  void run_noise();
+  void set_error_scales();
+  void describe_base_misfit();
+  void fit_base_folds();
+  void run_candidates();
+  CandidateResult fit_candidate(size_t c);
+  double candidate_base_value(const Candidate& cand, const std::vector<double>& centre) const;
+  DeltaCurve measure_delta(const Candidate& cand, const std::vector<double>& centre, double base_value,
+                           const RunLookup& with_candidate, const PairedLookup& paired_base,
+                           std::vector<std::vector<double>>& per_level) const;
+  Predict extended_prediction(const Candidate& cand, const std::vector<double>& centre, DeltaCurve curve) const;
+  bool surrogate_gain(const CandidateResult& c) const;
+  void confirm();
+  void choose_best();
+  void decide();
+
+  std::map<std::string, double> theta_map(const std::vector<double>& x) const;
+  Fit fit(const Predict& pred, const std::vector<double>& flo, const std::vector<double>& fhi,
+          const std::vector<size_t>& train) const;
+  Assignment point(const std::vector<double>& x, double slot, int seed, const Candidate* cand, double strength) const;
+  const RunRecord* noise_run(double slot, int seed) const;
+  std::vector<FoldResult> folds_of(const Predict& pred, const std::vector<double>& flo, const std::vector<double>& fhi,
+                                   std::vector<std::vector<double>>* xs) const;
+  double heldout_rms(const std::vector<FoldResult>& folds, bool confirmed) const;
+  double surface_prediction(size_t i, const std::vector<double>& x) const { return surf_[i].eval(x); }
+
+  const DiagnoseInputs& in_;
+  const DiagnoseConfig cfg_;
+  const Measurements meas_;
+  const BaseSweep base_;
+  const size_t nk_;
+  Diagnosis d_;
+  std::vector<GridSurface> surf_;  ///< the base sweep's surface of each datum
+  std::vector<double> lo_, hi_;    ///< the base grid's bounds
+  std::vector<size_t> all_;        ///< every datum
+  std::set<size_t> used_openings_;
+  std::vector<double> theta0_;     ///< the base optimum on every opening
+  std::vector<Assignment> noise_points_;
+  std::vector<RunRecord> noise_runs_;
+  std::vector<std::vector<double>> base_x_;               ///< the base fit of each fold
+  std::vector<std::vector<std::vector<double>>> cand_x_;  ///< each candidate's fit of each fold
+  double penalty_ = 1;  ///< penalty of the extra parameter on a candidate's held-out error
+  std::vector<size_t> ranked_;  ///< the candidates confirmed, best-ranked first
+};
+
+Loop::Loop(const DiagnoseInputs& in)
+    : in_(in), cfg_(read_diagnose_config(in.config_file)), meas_(read_measurements(in.measurements_file)),
+      base_(read_base_sweep(in.base_sweep_dir)), nk_(base_.keys.size()) {
+  d_.config_file = in.config_file;
+  d_.angle_delta = cfg_.angle_delta;
+  d_.measurements_file = in.measurements_file;
+  d_.base_sweep_dir = in.base_sweep_dir;
+  d_.base_keys = base_.keys;
+  for (size_t k = 0; k < base_.keys.size(); ++k) d_.base_axes[base_.keys[k]] = base_.axes[k];
+  d_.tied = base_.tied;
+  d_.fixed = base_.fixed;
+  d_.base_seeds_per_node = base_.seeds_per_node;
+  d_.confirm_seeds_per_point = static_cast<int>(cfg_.confirm_seeds.size());
+  lo_.resize(nk_);
+  hi_.resize(nk_);
+  for (size_t k = 0; k < nk_; ++k) {
+    lo_[k] = base_.axes[k].front();
+    hi_[k] = base_.axes[k].back();
+  }
+}
+
+Diagnosis Loop::run() {
+  fs::create_directories(in_.out_dir);
+  gather_data();
+  fit_base_optimum();
+  run_noise();
+  set_error_scales();
+  describe_base_misfit();
+  fit_base_folds();
+  run_candidates();
+  confirm();
+  choose_best();
+  decide();
+  write_diagnosis(d_, in_.out_dir);
+  return d_;
+}
+
+std::map<std::string, double> Loop::theta_map(const std::vector<double>& x) const {
+  std::map<std::string, double> p;
+  for (size_t k = 0; k < nk_; ++k) p[base_.keys[k]] = round4(x[k]);
+  return p;
+}
+
+/// Fit of a model (base, or base + delta of one candidate) to the data in `train`.
+Loop::Fit Loop::fit(const Predict& pred, const std::vector<double>& flo, const std::vector<double>& fhi,
+                    const std::vector<size_t>& train) const {
+  auto obj = [&](const std::vector<double>& x) {
+    double s = 0;
+    for (size_t i : train) {
+      const double r = (pred(i, x) - d_.data[i].measured) / d_.data[i].sigma;
+      s += r * r;
+    }
+    return s;
+  };
+  std::vector<double> x = minimise(obj, flo, fhi);
+  for (double& v : x) v = round4(v);
+  ModelFit f;
+  for (size_t i = 0; i < d_.data.size(); ++i) f.predicted.push_back(pred(i, x));
+  f.chi2 = obj(x);
+  f.params = theta_map(x);
+  return {f, x};
+}
+
+/// The assignment of a run at base parameters x (+ candidate at `strength`), an opening and a seed.
+Assignment Loop::point(const std::vector<double>& x, double slot, int seed, const Candidate* cand,
+                       double strength) const {
+  Assignment a;
+  for (const auto& [k, v] : base_.fixed) a[k] = v;
+  for (size_t k = 0; k < nk_; ++k) a[base_.keys[k]] = value_text(round4(x[k]));
+  for (const auto& [k, src] : base_.tied) a[k] = a.at(src);
+  a[kSlotKey] = value_text(slot);
+  a[kSeedKey] = std::to_string(seed);
+  if (cand) {
+    for (const auto& [k, v] : cand->on) a[k] = v;
+    a[cand->key] = value_text(strength);
+  }
+  return a;
+}
+
+const RunRecord* Loop::noise_run(double slot, int seed) const {
+  for (size_t i = 0; i < noise_points_.size(); ++i)
+    if (same_opening(to_number(noise_points_[i].at(kSlotKey), "", kSlotKey), slot) &&
+        noise_points_[i].at(kSeedKey) == std::to_string(seed))
+      return &noise_runs_[i];
+  return nullptr;
+}
+
+/// Data and base surfaces: every measured target at an opening of the base sweep whose surface exists.
+void Loop::gather_data() {
+  for (size_t oi = 0; oi < meas_.openings.size(); ++oi) {
+    const auto& om = meas_.openings[oi];
     bool in_sweep = false;
-    for (double o : base.openings) in_sweep |= same_opening(o, om.slot_width_m);
+    for (double o : base_.openings) in_sweep |= same_opening(o, om.slot_width_m);
     if (!in_sweep)
-      throw InputError(in.measurements_file, "opening " + value_text(om.slot_width_m) + " m is not in the base sweep " +
-                                                 in.base_sweep_dir);
-    d.openings_m.push_back(om.slot_width_m);
+      throw InputError(in_.measurements_file, "opening " + value_text(om.slot_width_m) +
+                                                  " m is not in the base sweep " + in_.base_sweep_dir);
+    d_.openings_m.push_back(om.slot_width_m);
     for (const auto& t : om.targets) {
       Datum x;
       x.opening = oi;
@@ -327,168 +466,125 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
       x.observable = t.observable;
       x.measured = t.mean;
       x.half_width = t.half_width;
-      if (!t.use) { d.dropped.push_back(x.label() + ": use = false in the measurement file"); continue; }
+      if (!t.use) { d_.dropped.push_back(x.label() + ": use = false in the measurement file"); continue; }
       std::string why;
-      GridSurface g = grid_for(base, om.slot_width_m, t.observable, why);
-      if (g.v.empty()) { d.dropped.push_back(x.label() + ": " + why); continue; }
+      GridSurface g = grid_for(base_, om.slot_width_m, t.observable, why);
+      if (g.v.empty()) { d_.dropped.push_back(x.label() + ": " + why); continue; }
       x.sigma = t.half_width;  // provisional scale for the first base fit; replaced after the noise runs
-      d.data.push_back(x);
-      surf.push_back(std::move(g));
+      d_.data.push_back(x);
+      surf_.push_back(std::move(g));
     }
   }
-  if (d.data.empty()) throw InputError(in.measurements_file, "no usable target (see the dropped list)");
-  std::set<size_t> used_openings;
-  for (const auto& x : d.data) used_openings.insert(x.opening);
-  if (used_openings.size() < 2)
-    throw InputError(in.measurements_file, "the held-out test needs data at two openings at least");
+  if (d_.data.empty()) throw InputError(in_.measurements_file, "no usable target (see the dropped list)");
+  for (const auto& x : d_.data) used_openings_.insert(x.opening);
+  if (used_openings_.size() < 2)
+    throw InputError(in_.measurements_file, "the held-out test needs data at two openings at least");
+  all_.resize(d_.data.size());
+  for (size_t i = 0; i < all_.size(); ++i) all_[i] = i;
+}
 
-  std::vector<double> lo(nk), hi(nk);
-  for (size_t k = 0; k < nk; ++k) { lo[k] = base.axes[k].front(); hi[k] = base.axes[k].back(); }
-  auto theta_map = [&](const std::vector<double>& x) {
-    std::map<std::string, double> p;
-    for (size_t k = 0; k < nk; ++k) p[base.keys[k]] = round4(x[k]);
-    return p;
-  };
-  // Fit of a model (base, or base + delta of one candidate) to the data in `train`.
-  using Predict = std::function<double(size_t, const std::vector<double>&)>;
-  auto fit = [&](const Predict& pred, const std::vector<double>& flo, const std::vector<double>& fhi,
-                 const std::vector<size_t>& train) {
-    auto obj = [&](const std::vector<double>& x) {
-      double s = 0;
-      for (size_t i : train) {
-        const double r = (pred(i, x) - d.data[i].measured) / d.data[i].sigma;
-        s += r * r;
-      }
-      return s;
-    };
-    std::vector<double> x = minimise(obj, flo, fhi);
-    for (double& v : x) v = round4(v);
-    ModelFit f;
-    for (size_t i = 0; i < d.data.size(); ++i) f.predicted.push_back(pred(i, x));
-    f.chi2 = obj(x);
-    f.params = theta_map(x);
-    return std::make_pair(f, x);
-  };
-  const Predict base_pred = [&](size_t i, const std::vector<double>& x) { return surf[i].eval(x); };
-  std::vector<size_t> all(d.data.size());
-  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+/// 1. The base optimum on every opening, with the tolerance bands as provisional scales.
+void Loop::fit_base_optimum() {
+  const Predict base_pred = [this](size_t i, const std::vector<double>& x) { return surface_prediction(i, x); };
+  theta0_ = fit(base_pred, lo_, hi_, all_).x;
+  d_.optimum = theta_map(theta0_);
+}
 
-  // 1. Base optimum on every opening, with the tolerance bands as provisional scales.
-  const std::vector<double> theta0 = fit(base_pred, lo, hi, all).second;
-  d.optimum = theta_map(theta0);
+/// 2. Noise: repeated runs at the base optimum.
+void Loop::run_noise() {
+  for (double slot : d_.openings_m)
+    for (int s : cfg_.noise_seeds) noise_points_.push_back(point(theta0_, slot, s, nullptr, 0));
+  noise_runs_ = run_points((fs::path(in_.out_dir) / "noise").string(), cfg_.base_case, noise_points_, in_.run,
+                           cfg_.angles, d_.solver_runs, "noise runs at the base optimum");
+}
 
-  // Assignment of a run at base parameters x (+ candidate), an opening and a seed.
-  auto point = [&](const std::vector<double>& x, double slot, int seed, const Candidate* cand, double strength) {
-    Assignment a;
-    for (const auto& [k, v] : base.fixed) a[k] = v;
-    for (size_t k = 0; k < nk; ++k) a[base.keys[k]] = value_text(round4(x[k]));
-    for (const auto& [k, src] : base.tied) a[k] = a.at(src);
-    a[kSlotKey] = value_text(slot);
-    a[kSeedKey] = std::to_string(seed);
-    if (cand) {
-      for (const auto& [k, v] : cand->on) a[k] = v;
-      a[cand->key] = value_text(strength);
-    }
-    return a;
+// sigma of each datum: the standard error of a difference of two means, sqrt(s_meas^2 / reps + s_sim^2 / n).
+// s_meas is the measured repetition scatter, pooled per observable over the openings (relative for mass loss and
+// flow rate, in degrees for angles): 3 repetitions alone give 2 degrees of freedom. s_sim is the seed scatter of
+// the noise runs at the base optimum, n the seeds a prediction averages. Dividing by n matters: a fit pushed into
+// the bistable (arching-or-flowing) regime scatters widely, and one-seed units hid its misfit. Then the base fit
+// on every opening in these units.
+void Loop::set_error_scales() {
+  auto target_of = [&](const Datum& x) -> const Target* {
+    for (const auto& tg : meas_.openings[x.opening].targets)
+      if (tg.observable == x.observable) return &tg;
+    return nullptr;
   };
-  const RunOptions& ro = in.run;
-
-  // 2. Noise: repeated runs at the base optimum.
-  std::vector<Assignment> pts;
-  for (double slot : d.openings_m)
-    for (int s : cfg.noise_seeds) pts.push_back(point(theta0, slot, s, nullptr, 0));
-  const auto noise_runs = run_points((fs::path(in.out_dir) / "noise").string(), cfg.base_case, pts, ro, cfg.angles,
-                                     d.solver_runs, "noise runs at the base optimum");
-  auto runs_at = [&](const std::vector<RunRecord>& recs, const std::vector<Assignment>& p, double slot, int seed) {
-    for (size_t i = 0; i < p.size(); ++i)
-      if (same_opening(to_number(p[i].at(kSlotKey), "", kSlotKey), slot) && p[i].at(kSeedKey) == std::to_string(seed))
-        return &recs[i];
-    return static_cast<const RunRecord*>(nullptr);
-  };
-  {
-    // sigma of each datum: the standard error of a difference of two means, sqrt(s_meas^2 / reps + s_sim^2 / n).
-    // s_meas is the measured repetition scatter, pooled per observable over the openings (relative for mass loss
-    // and flow rate, in degrees for angles): 3 repetitions alone give 2 degrees of freedom. s_sim is the seed
-    // scatter of the noise runs at the base optimum, n the seeds a prediction averages. Dividing by n matters: a
-    // fit pushed into the bistable (arching-or-flowing) regime scatters widely, and one-seed units hid its misfit.
-    auto target_of = [&](const Datum& x) -> const Target* {
-      for (const auto& tg : meas.openings[x.opening].targets)
-        if (tg.observable == x.observable) return &tg;
-      return nullptr;
-    };
-    std::map<Observable, std::pair<double, int>> pooled;  // sum of variances, count
-    for (const auto& x : d.data) {
-      const Target* tg = target_of(x);
-      if (!tg || !std::isfinite(tg->rep_std) || tg->reps < 2) continue;
-      const double v = relative_scale(x.observable) ? tg->rep_std / std::abs(x.measured) : tg->rep_std;
-      if (!std::isfinite(v)) continue;
-      pooled[x.observable].first += v * v;
-      pooled[x.observable].second += 1;
-    }
-    std::vector<Datum> kept;
-    std::vector<GridSurface> kept_surf;
-    for (size_t i = 0; i < d.data.size(); ++i) {
-      auto& x = d.data[i];
-      std::vector<double> v;
-      for (int s : cfg.noise_seeds) v.push_back(value_of(*runs_at(noise_runs, pts, x.slot_width_m, s), x.observable));
-      size_t n = 0;
-      const double m = mean_finite(v, &n);
-      if (n < 2) { d.dropped.push_back(x.label() + ": fewer than 2 noise runs gave a value"); continue; }
-      const double sd = std_finite(v);
-      const Target* tg = target_of(x);
-      const auto pit = pooled.find(x.observable);
-      double s_meas = 0, reps = 0;
-      if (pit != pooled.end() && tg && tg->reps >= 2) {
-        const double p = std::sqrt(pit->second.first / pit->second.second);
-        s_meas = relative_scale(x.observable) ? p * std::abs(x.measured) : p;
-        reps = tg->reps;
-      }
-      auto sigma_for = [&](double n_pred) {
-        const double var = sd * sd / n_pred + (reps > 0 ? s_meas * s_meas / reps : 0.0);
-        return std::max(std::sqrt(var), floor_sigma(cfg, x.observable, x.measured));
-      };
-      x.sigma = sigma_for(base.seeds_per_node);
-      x.sigma_confirm = sigma_for(static_cast<double>(cfg.confirm_seeds.size()));
-      x.sigma_noise_mean = sigma_for(static_cast<double>(n));
-      x.rep_scatter = s_meas;
-      x.rep_var_of_mean = reps > 0 ? s_meas * s_meas / reps : 0.0;
-      x.rep_scatter_pooled = reps > 0;
-      d.noise_mean.push_back(m);
-      d.noise_std.push_back(sd);
-      kept.push_back(x);
-      kept_surf.push_back(std::move(surf[i]));
-    }
-    d.data = kept;
-    surf = std::move(kept_surf);
+  std::map<Observable, std::pair<double, int>> pooled;  // sum of variances, count
+  for (const auto& x : d_.data) {
+    const Target* tg = target_of(x);
+    if (!tg || !std::isfinite(tg->rep_std) || tg->reps < 2) continue;
+    const double v = relative_scale(x.observable) ? tg->rep_std / std::abs(x.measured) : tg->rep_std;
+    if (!std::isfinite(v)) continue;
+    pooled[x.observable].first += v * v;
+    pooled[x.observable].second += 1;
   }
-  all.resize(d.data.size());
-  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
-  used_openings.clear();
-  for (const auto& x : d.data) used_openings.insert(x.opening);
-  if (used_openings.size() < 2) throw RunError("after the noise runs fewer than two openings have usable data");
-  d.base_all = fit(base_pred, lo, hi, all).first;
-  for (size_t i = 0; i < d.data.size(); ++i) d.surrogate_at_optimum.push_back(base_pred(i, theta0));
+  std::vector<Datum> kept;
+  std::vector<GridSurface> kept_surf;
+  for (size_t i = 0; i < d_.data.size(); ++i) {
+    auto& x = d_.data[i];
+    std::vector<double> v;
+    for (int s : cfg_.noise_seeds) v.push_back(value_of(*noise_run(x.slot_width_m, s), x.observable));
+    size_t n = 0;
+    const double m = mean_finite(v, &n);
+    if (n < 2) { d_.dropped.push_back(x.label() + ": fewer than 2 noise runs gave a value"); continue; }
+    const double sd = std_finite(v);
+    const Target* tg = target_of(x);
+    const auto pit = pooled.find(x.observable);
+    double s_meas = 0, reps = 0;
+    if (pit != pooled.end() && tg && tg->reps >= 2) {
+      const double p = std::sqrt(pit->second.first / pit->second.second);
+      s_meas = relative_scale(x.observable) ? p * std::abs(x.measured) : p;
+      reps = tg->reps;
+    }
+    auto sigma_for = [&](double n_pred) {
+      const double var = sd * sd / n_pred + (reps > 0 ? s_meas * s_meas / reps : 0.0);
+      return std::max(std::sqrt(var), floor_sigma(cfg_, x.observable, x.measured));
+    };
+    x.sigma = sigma_for(base_.seeds_per_node);
+    x.sigma_confirm = sigma_for(static_cast<double>(cfg_.confirm_seeds.size()));
+    x.sigma_noise_mean = sigma_for(static_cast<double>(n));
+    x.rep_scatter = s_meas;
+    x.rep_var_of_mean = reps > 0 ? s_meas * s_meas / reps : 0.0;
+    x.rep_scatter_pooled = reps > 0;
+    d_.noise_mean.push_back(m);
+    d_.noise_std.push_back(sd);
+    kept.push_back(x);
+    kept_surf.push_back(std::move(surf_[i]));
+  }
+  d_.data = kept;
+  surf_ = std::move(kept_surf);
+  all_.resize(d_.data.size());
+  for (size_t i = 0; i < all_.size(); ++i) all_[i] = i;
+  used_openings_.clear();
+  for (const auto& x : d_.data) used_openings_.insert(x.opening);
+  if (used_openings_.size() < 2) throw RunError("after the noise runs fewer than two openings have usable data");
+  const Predict base_pred = [this](size_t i, const std::vector<double>& x) { return surface_prediction(i, x); };
+  d_.base_all = fit(base_pred, lo_, hi_, all_).fit;
+  for (size_t i = 0; i < d_.data.size(); ++i) d_.surrogate_at_optimum.push_back(base_pred(i, theta0_));
+}
 
-  // What the base fit gets wrong, from the noise runs (real simulations at the optimum, mean of the seeds).
+/// What the base fit gets wrong, from the noise runs (real simulations at the optimum, mean of the seeds).
+void Loop::describe_base_misfit() {
   for (Observable o : kObservables) {
     std::vector<size_t> idx;
-    for (size_t i = 0; i < d.data.size(); ++i)
-      if (d.data[i].observable == o) idx.push_back(i);
+    for (size_t i = 0; i < d_.data.size(); ++i)
+      if (d_.data[i].observable == o) idx.push_back(i);
     if (idx.empty()) continue;
     int over = 0, under = 0, ok = 0;
     std::string detail;
     for (size_t i : idx) {
-      const double diff = d.noise_mean[i] - d.data[i].measured;
-      const double rel = diff / std::abs(d.data[i].measured);
-      if (std::abs(diff) <= d.data[i].half_width) ++ok;
+      const double diff = d_.noise_mean[i] - d_.data[i].measured;
+      const double rel = diff / std::abs(d_.data[i].measured);
+      if (std::abs(diff) <= d_.data[i].half_width) ++ok;
       else if (diff > 0) ++over;
       else ++under;
       char mm[32];
-      std::snprintf(mm, sizeof mm, " at %.0f mm", d.data[i].slot_width_m * 1000);
+      std::snprintf(mm, sizeof mm, " at %.0f mm", d_.data[i].slot_width_m * 1000);
       detail += (detail.empty() ? "" : ", ") + pct(rel) + mm;
     }
-    const std::string name = o == Observable::mass_loss ? "mass loss"
-                             : o == Observable::aor     ? "AOR"
+    const std::string name = o == Observable::mass_loss   ? "mass loss"
+                             : o == Observable::aor       ? "AOR"
                              : o == Observable::flow_rate ? "flow rate"
                                                           : "shear angle";
     const int n = static_cast<int>(idx.size());
@@ -497,317 +593,360 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
     else if (over + ok == n && over > 0) s = name + (over == n ? " over-predicted at every opening" : " over-predicted where not matched");
     else if (under + ok == n && under > 0) s = name + (under == n ? " under-predicted at every opening" : " under-predicted where not matched");
     else s = name + " mixed: over-predicted at some openings, under-predicted at others";
-    d.pattern.push_back(s + " (" + detail + ")");
+    d_.pattern.push_back(s + " (" + detail + ")");
     // A second misfit a mean hides: the base optimum scattering far more than the measured repetitions (a fit
     // pushed into the bistable arching-or-flowing regime). A hint, not a test: with 3 runs against a pooled
     // scatter, a factor 2 in standard deviation happens by chance in about 8 % of data (F with 2 and 6 dof).
     std::string wide;
     for (size_t i : idx)
-      if (d.data[i].rep_scatter_pooled && d.noise_std[i] > 2 * d.data[i].rep_scatter) {
+      if (d_.data[i].rep_scatter_pooled && d_.noise_std[i] > 2 * d_.data[i].rep_scatter) {
         char mm[64];
-        std::snprintf(mm, sizeof mm, "%.1fx at %.0f mm", d.noise_std[i] / d.data[i].rep_scatter,
-                      d.data[i].slot_width_m * 1000);
+        std::snprintf(mm, sizeof mm, "%.1fx at %.0f mm", d_.noise_std[i] / d_.data[i].rep_scatter,
+                      d_.data[i].slot_width_m * 1000);
         wide += (wide.empty() ? "" : ", ") + std::string(mm);
       }
     if (!wide.empty())
-      d.pattern.push_back(name + ": the base optimum's runs scatter more than the measured repetitions (" + wide + ")");
+      d_.pattern.push_back(name + ": the base optimum's runs scatter more than the measured repetitions (" + wide + ")");
   }
+}
 
-  // 3. Leave-one-opening-out folds.
-  auto folds_of = [&](const Predict& pred, const std::vector<double>& flo, const std::vector<double>& fhi,
-                      std::vector<std::vector<double>>* xs) {
-    std::vector<FoldResult> out;
-    for (size_t oi : used_openings) {
-      FoldResult f;
-      f.held_out = oi;
-      std::vector<size_t> train;
-      for (size_t i = 0; i < d.data.size(); ++i) (d.data[i].opening == oi ? f.test : train).push_back(i);
-      auto fx = fit(pred, flo, fhi, train);
-      f.fit = fx.first;
-      if (xs) xs->push_back(fx.second);
-      out.push_back(f);
+/// The fits of `pred` without each opening in turn; `xs` gets each fold's fitted point.
+std::vector<FoldResult> Loop::folds_of(const Predict& pred, const std::vector<double>& flo,
+                                       const std::vector<double>& fhi, std::vector<std::vector<double>>* xs) const {
+  std::vector<FoldResult> out;
+  for (size_t oi : used_openings_) {
+    FoldResult f;
+    f.held_out = oi;
+    std::vector<size_t> train;
+    for (size_t i = 0; i < d_.data.size(); ++i) (d_.data[i].opening == oi ? f.test : train).push_back(i);
+    Fit fx = fit(pred, flo, fhi, train);
+    f.fit = fx.fit;
+    if (xs) xs->push_back(fx.x);
+    out.push_back(f);
+  }
+  return out;
+}
+
+/// RMS of the held-out data's errors in noise units: the surrogate's predictions or the confirmation runs'.
+double Loop::heldout_rms(const std::vector<FoldResult>& folds, bool confirmed) const {
+  double s = 0;
+  size_t n = 0;
+  for (const auto& f : folds)
+    for (size_t j = 0; j < f.test.size(); ++j) {
+      const size_t i = f.test[j];
+      const double p = confirmed ? f.confirmed[j] : f.fit.predicted[i];
+      if (!std::isfinite(p)) continue;
+      const double sg = confirmed ? f.confirmed_sigma[j] : d_.data[i].sigma;
+      const double r = (p - d_.data[i].measured) / sg;
+      s += r * r;
+      ++n;
     }
-    return out;
-  };
-  auto heldout_rms = [&](const std::vector<FoldResult>& fs_, bool confirmed) {
-    double s = 0;
-    size_t n = 0;
-    for (const auto& f : fs_)
-      for (size_t j = 0; j < f.test.size(); ++j) {
-        const size_t i = f.test[j];
-        const double p = confirmed ? f.confirmed[j] : f.fit.predicted[i];
-        if (!std::isfinite(p)) continue;
-        const double sg = confirmed ? f.confirmed_sigma[j] : d.data[i].sigma;
-        const double r = (p - d.data[i].measured) / sg;
-        s += r * r;
-        ++n;
-      }
-    return n ? std::sqrt(s / n) : kNaN;
-  };
-  std::vector<std::vector<double>> base_x;
-  d.base_folds = folds_of(base_pred, lo, hi, &base_x);
-  d.base_heldout_error = heldout_rms(d.base_folds, false);
-  double n_train = 0;
-  for (const auto& f : d.base_folds) n_train += static_cast<double>(d.data.size() - f.test.size());
-  n_train /= static_cast<double>(d.base_folds.size());
-  const double penalty = n_train > 1 ? std::sqrt(n_train / (n_train - 1)) : 1e9;
+  return n ? std::sqrt(s / n) : kNaN;
+}
 
-  // 4. Candidates. Round 1: paired runs at the base optimum, one level at a time; the delta is added to the base
-  // surface. A hidden effect pulls the base optimum away from the truth, and the delta depends on where it is
-  // measured, so round 2 measures it again at the extended model's round-1 optimum (when that moved) and refits.
-  std::vector<std::vector<std::vector<double>>> cand_x(cfg.candidates.size());
+/// 3. Leave-one-opening-out folds of the base model, and the penalty of one more parameter.
+void Loop::fit_base_folds() {
+  const Predict base_pred = [this](size_t i, const std::vector<double>& x) { return surface_prediction(i, x); };
+  d_.base_folds = folds_of(base_pred, lo_, hi_, &base_x_);
+  d_.base_heldout_error = heldout_rms(d_.base_folds, false);
+  double n_train = 0;
+  for (const auto& f : d_.base_folds) n_train += static_cast<double>(d_.data.size() - f.test.size());
+  n_train /= static_cast<double>(d_.base_folds.size());
+  penalty_ = n_train > 1 ? std::sqrt(n_train / (n_train - 1)) : 1e9;
+}
+
+/// 4. Candidates, one at a time (fit_candidate).
+void Loop::run_candidates() {
+  cand_x_.assign(cfg_.candidates.size(), {});
+  for (size_t c = 0; c < cfg_.candidates.size(); ++c) {
+    CandidateResult cr = fit_candidate(c);
+    cr.penalised_error = cr.heldout_error * penalty_;
+    cr.gain_pct = 100 * (d_.base_heldout_error - cr.penalised_error) / d_.base_heldout_error;
+    d_.candidates.push_back(cr);
+  }
+}
+
+/// The strength at which a candidate gives the base model at `centre`: a number, or "=KEY", the value of a base
+/// or fixed key (AED = CED).
+double Loop::candidate_base_value(const Candidate& cand, const std::vector<double>& centre) const {
+  if (cand.base[0] != '=') return to_number(cand.base, in_.config_file, "candidate " + cand.name + ".base");
+  const std::string src = cand.base.substr(1);
+  const auto it = std::find(base_.keys.begin(), base_.keys.end(), src);
+  if (it != base_.keys.end()) return round4(centre[static_cast<size_t>(it - base_.keys.begin())]);
+  if (base_.fixed.count(src)) return to_number(base_.fixed.at(src), in_.config_file, src);
+  throw InputError(in_.config_file, "candidate " + cand.name + ": base '" + cand.base + "' names no base key");
+}
+
+/// The change of every datum with the candidate at each level against its paired base run, seed by seed, as a
+/// piecewise-linear curve over the strength through (base_value, 0) and the levels. `per_level` gets the deltas of
+/// the levels in the config's order.
+Loop::DeltaCurve Loop::measure_delta(const Candidate& cand, const std::vector<double>& centre, double base_value,
+                                     const RunLookup& with_candidate, const PairedLookup& paired_base,
+                                     std::vector<std::vector<double>>& per_level) const {
+  std::vector<double> nodes{base_value};
+  std::vector<std::vector<double>> node_delta(1, std::vector<double>(d_.data.size(), 0.0));
+  per_level.clear();
+  for (double level : cand.levels) {
+    std::vector<double> dl(d_.data.size());
+    std::vector<bool> has_value(d_.data.size(), false);
+    for (size_t i = 0; i < d_.data.size(); ++i) {
+      std::vector<double> diffs;
+      for (int s : cfg_.delta_seeds) {
+        const RunRecord* with = with_candidate(point(centre, d_.data[i].slot_width_m, s, &cand, level));
+        const RunRecord* without = paired_base(d_.data[i].slot_width_m, s);
+        diffs.push_back(value_of(*with, d_.data[i].observable) - value_of(*without, d_.data[i].observable));
+      }
+      size_t n = 0;
+      dl[i] = mean_finite(diffs, &n);
+      has_value[i] = n > 0;
+      if (n == 0) dl[i] = 0;  // no value with the candidate on (e.g. no heap): no information, no change
+    }
+    // An angle's change scatters by several degrees from seed to seed on a small heap; pooled over the openings it
+    // is estimated from all the paired runs of the level at once.
+    pool_angle_delta(d_.data, cfg_.angle_delta, has_value, dl);
+    per_level.push_back(dl);
+    nodes.push_back(level);
+    node_delta.push_back(dl);
+  }
+  std::vector<size_t> order(nodes.size());
+  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return nodes[a] < nodes[b]; });
+  DeltaCurve curve;
+  for (size_t k : order) {
+    if (!curve.strength.empty() && nodes[k] == curve.strength.back()) continue;
+    curve.strength.push_back(nodes[k]);
+    curve.delta.push_back(node_delta[k]);
+  }
+  return curve;
+}
+
+/// The extended model: the base surface plus the candidate's delta at the strength x[nk] (the last coordinate).
+Loop::Predict Loop::extended_prediction(const Candidate& cand, const std::vector<double>& centre,
+                                        DeltaCurve curve) const {
+  // Index of the base key the effect scales with, and its value at the centre (no scaling if absent or 0).
+  int scale_k = -1;
+  if (!cand.scale_with.empty()) {
+    const auto it = std::find(base_.keys.begin(), base_.keys.end(), cand.scale_with);
+    if (it == base_.keys.end())
+      throw InputError(in_.config_file, "candidate " + cand.name + ": scale_with '" + cand.scale_with +
+                                            "' is not a parameter of the base sweep");
+    scale_k = static_cast<int>(it - base_.keys.begin());
+    if (!(centre[static_cast<size_t>(scale_k)] > 0)) scale_k = -1;
+  }
+  const double scale_centre = scale_k >= 0 ? centre[static_cast<size_t>(scale_k)] : 1.0;
+  // A base tied to a base key ("=contact.ced_j_m3": AED = CED): the base surface at x already has the strength at
+  // x's value of that key, so the extension changes the response by delta(p) - delta(x[key]).
+  int tie_k = -1;
+  if (cand.base[0] == '=') {
+    const auto it = std::find(base_.keys.begin(), base_.keys.end(), cand.base.substr(1));
+    if (it != base_.keys.end()) tie_k = static_cast<int>(it - base_.keys.begin());
+  }
+  const size_t nk = nk_;
+  return [this, nk, sn = std::move(curve.strength), sd = std::move(curve.delta), scale_k, scale_centre, tie_k](
+             size_t i, const std::vector<double>& x) {
+    auto delta_at = [&](double strength) {
+      const double p = std::clamp(strength, sn.front(), sn.back());
+      for (size_t k = 0; k + 1 < sn.size(); ++k)
+        if (p <= sn[k + 1]) {
+          const double t = (p - sn[k]) / (sn[k + 1] - sn[k]);
+          return sd[k][i] + t * (sd[k + 1][i] - sd[k][i]);
+        }
+      return sd.back()[i];
+    };
+    double dv = delta_at(x[nk]);
+    if (tie_k >= 0) dv -= delta_at(x[static_cast<size_t>(tie_k)]);
+    if (scale_k >= 0) dv *= x[static_cast<size_t>(scale_k)] / scale_centre;
+    return surface_prediction(i, x) + dv;
+  };
+}
+
+// Round 1: paired runs at the base optimum, one level at a time; the delta is added to the base surface. A hidden
+// effect pulls the base optimum away from the truth, and the delta depends on where it is measured, so round 2
+// measures it again at the extended model's round-1 optimum (when that moved) and refits.
+CandidateResult Loop::fit_candidate(size_t c) {
+  const Candidate& cand = cfg_.candidates[c];
   auto moved = [&](const std::vector<double>& a, const std::vector<double>& b) {
-    for (size_t k = 0; k < nk; ++k)
-      if (std::abs(a[k] - b[k]) > 0.05 * (hi[k] - lo[k])) return true;
+    for (size_t k = 0; k < nk_; ++k)
+      if (std::abs(a[k] - b[k]) > 0.05 * (hi_[k] - lo_[k])) return true;
     return false;
   };
-  for (size_t c = 0; c < cfg.candidates.size(); ++c) {
-    const Candidate& cand = cfg.candidates[c];
-    CandidateResult cr;
-    cr.candidate = cand;
-    const std::string dir = (fs::path(in.out_dir) / ("candidate_" + cand.name)).string();
-    std::vector<double> centre = theta0;
-    std::vector<Assignment> cp;  // every run of this candidate so far (one manifest, resumable)
-    for (int round = 0; round < 2; ++round) {
-      double base_value = 0;
-      if (cand.base[0] == '=') {
-        const std::string src = cand.base.substr(1);
-        const auto it = std::find(base.keys.begin(), base.keys.end(), src);
-        if (it != base.keys.end()) base_value = round4(centre[static_cast<size_t>(it - base.keys.begin())]);
-        else if (base.fixed.count(src)) base_value = to_number(base.fixed.at(src), in.config_file, src);
-        else throw InputError(in.config_file, "candidate " + cand.name + ": base '" + cand.base + "' names no base key");
-      } else {
-        base_value = to_number(cand.base, in.config_file, "candidate " + cand.name + ".base");
-      }
-      for (double level : cand.levels)
-        for (double slot : d.openings_m)
-          for (int s : cfg.delta_seeds) cp.push_back(point(centre, slot, s, &cand, level));
-      if (round > 0)  // the paired base runs at the new centre (round 1 pairs with the noise runs)
-        for (double slot : d.openings_m)
-          for (int s : cfg.delta_seeds) cp.push_back(point(centre, slot, s, nullptr, 0));
-      const auto recs = run_points(dir, cfg.base_case, cp, ro, cfg.angles, d.solver_runs,
-                                   "candidate " + cand.name + (round ? " (round 2, re-centred)" : ""));
-      auto find = [&](const Assignment& a) -> const RunRecord* {
-        for (size_t k = 0; k < cp.size(); ++k)
-          if (cp[k] == a) return &recs[k];
-        return nullptr;
-      };
-      // Piecewise-linear delta over the strength, through (base_value, 0) and the levels.
-      std::vector<double> nodes{base_value};
-      std::vector<std::vector<double>> node_delta(1, std::vector<double>(d.data.size(), 0.0));
-      cr.delta.clear();
-      for (double level : cand.levels) {
-        std::vector<double> dl(d.data.size());
-        std::vector<bool> has_value(d.data.size(), false);
-        for (size_t i = 0; i < d.data.size(); ++i) {
-          std::vector<double> diffs;
-          for (int s : cfg.delta_seeds) {
-            const RunRecord* with = find(point(centre, d.data[i].slot_width_m, s, &cand, level));
-            const RunRecord* without = round == 0 ? runs_at(noise_runs, pts, d.data[i].slot_width_m, s)
-                                                  : find(point(centre, d.data[i].slot_width_m, s, nullptr, 0));
-            diffs.push_back(value_of(*with, d.data[i].observable) - value_of(*without, d.data[i].observable));
-          }
-          size_t n = 0;
-          dl[i] = mean_finite(diffs, &n);
-          has_value[i] = n > 0;
-          if (n == 0) dl[i] = 0;  // no value with the candidate on (e.g. no heap): no information, no change
-        }
-        // An angle's change scatters by several degrees from seed to seed on a small heap; pooled over the openings
-        // it is estimated from all the paired runs of the level at once.
-        pool_angle_delta(d.data, cfg.angle_delta, has_value, dl);
-        cr.delta.push_back(dl);
-        nodes.push_back(level);
-        node_delta.push_back(dl);
-      }
-      std::vector<size_t> order(nodes.size());
-      for (size_t k = 0; k < order.size(); ++k) order[k] = k;
-      std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return nodes[a] < nodes[b]; });
-      std::vector<double> sn;
-      std::vector<std::vector<double>> sd;
-      for (size_t k : order) {
-        if (!sn.empty() && nodes[k] == sn.back()) continue;
-        sn.push_back(nodes[k]);
-        sd.push_back(node_delta[k]);
-      }
-      // Index of the base key the effect scales with, and its value at the centre (no scaling if absent or 0).
-      int scale_k = -1;
-      if (!cand.scale_with.empty()) {
-        const auto it = std::find(base.keys.begin(), base.keys.end(), cand.scale_with);
-        if (it == base.keys.end())
-          throw InputError(in.config_file, "candidate " + cand.name + ": scale_with '" + cand.scale_with +
-                                               "' is not a parameter of the base sweep");
-        scale_k = static_cast<int>(it - base.keys.begin());
-        if (!(centre[static_cast<size_t>(scale_k)] > 0)) scale_k = -1;
-      }
-      const double scale_centre = scale_k >= 0 ? centre[static_cast<size_t>(scale_k)] : 1.0;
-      // A base tied to a base key ("=contact.ced_j_m3": AED = CED): the base surface at x already has the strength
-      // at x's value of that key, so the extension changes the response by delta(p) - delta(x[key]).
-      int tie_k = -1;
-      if (cand.base[0] == '=') {
-        const auto it = std::find(base.keys.begin(), base.keys.end(), cand.base.substr(1));
-        if (it != base.keys.end()) tie_k = static_cast<int>(it - base.keys.begin());
-      }
-      const Predict ext = [&, sn, sd, scale_k, scale_centre, tie_k](size_t i, const std::vector<double>& x) {
-        auto delta_at = [&](double strength) {
-          const double p = std::clamp(strength, sn.front(), sn.back());
-          for (size_t k = 0; k + 1 < sn.size(); ++k)
-            if (p <= sn[k + 1]) {
-              const double t = (p - sn[k]) / (sn[k + 1] - sn[k]);
-              return sd[k][i] + t * (sd[k + 1][i] - sd[k][i]);
-            }
-          return sd.back()[i];
-        };
-        double dv = delta_at(x[nk]);
-        if (tie_k >= 0) dv -= delta_at(x[static_cast<size_t>(tie_k)]);
-        if (scale_k >= 0) dv *= x[static_cast<size_t>(scale_k)] / scale_centre;
-        return surf[i].eval(x) + dv;
-      };
-      std::vector<double> elo = lo, ehi = hi;
-      elo.push_back(sn.front());
-      ehi.push_back(sn.back());
-      const auto fx = fit(ext, elo, ehi, all);
-      CandidateResult trial = cr;
-      trial.base_value = base_value;
-      trial.all_data = fx.first;
-      trial.all_data.params[cand.key] = round4(fx.second[nk]);
-      trial.centre = theta_map(centre);
-      trial.rounds = round + 1;
-      std::vector<std::vector<double>> xs;
-      trial.folds = folds_of(ext, elo, ehi, &xs);
-      for (size_t f = 0; f < trial.folds.size(); ++f) trial.folds[f].fit.params[cand.key] = round4(xs[f][nk]);
-      trial.heldout_error = heldout_rms(trial.folds, false);
-      // Round 2 replaces round 1 only when it predicts the held-out openings better: a re-centred delta can be
-      // measured where the extension does little (e.g. AED varied at CED 0).
-      if (round == 0 || trial.heldout_error < cr.heldout_error) {
-        cr = trial;
-        cand_x[c] = xs;
-      }
-      const std::vector<double> next(fx.second.begin(), fx.second.begin() + static_cast<long>(nk));
-      if (round == 0 && !moved(next, centre)) break;
-      centre = next;
+  CandidateResult cr;
+  cr.candidate = cand;
+  const std::string dir = (fs::path(in_.out_dir) / ("candidate_" + cand.name)).string();
+  std::vector<double> centre = theta0_;
+  std::vector<Assignment> cp;  // every run of this candidate so far (one manifest, resumable)
+  for (int round = 0; round < 2; ++round) {
+    const double base_value = candidate_base_value(cand, centre);
+    for (double level : cand.levels)
+      for (double slot : d_.openings_m)
+        for (int s : cfg_.delta_seeds) cp.push_back(point(centre, slot, s, &cand, level));
+    if (round > 0)  // the paired base runs at the new centre (round 1 pairs with the noise runs)
+      for (double slot : d_.openings_m)
+        for (int s : cfg_.delta_seeds) cp.push_back(point(centre, slot, s, nullptr, 0));
+    const auto recs = run_points(dir, cfg_.base_case, cp, in_.run, cfg_.angles, d_.solver_runs,
+                                 "candidate " + cand.name + (round ? " (round 2, re-centred)" : ""));
+    const RunLookup find = [&](const Assignment& a) -> const RunRecord* {
+      for (size_t k = 0; k < cp.size(); ++k)
+        if (cp[k] == a) return &recs[k];
+      return nullptr;
+    };
+    const PairedLookup paired_base = [&](double slot, int s) {
+      return round == 0 ? noise_run(slot, s) : find(point(centre, slot, s, nullptr, 0));
+    };
+    DeltaCurve curve = measure_delta(cand, centre, base_value, find, paired_base, cr.delta);
+    std::vector<double> elo = lo_, ehi = hi_;
+    elo.push_back(curve.strength.front());
+    ehi.push_back(curve.strength.back());
+    const Predict ext = extended_prediction(cand, centre, std::move(curve));
+    const Fit fx = fit(ext, elo, ehi, all_);
+    CandidateResult trial = cr;
+    trial.base_value = base_value;
+    trial.all_data = fx.fit;
+    trial.all_data.params[cand.key] = round4(fx.x[nk_]);
+    trial.centre = theta_map(centre);
+    trial.rounds = round + 1;
+    std::vector<std::vector<double>> xs;
+    trial.folds = folds_of(ext, elo, ehi, &xs);
+    for (size_t f = 0; f < trial.folds.size(); ++f) trial.folds[f].fit.params[cand.key] = round4(xs[f][nk_]);
+    trial.heldout_error = heldout_rms(trial.folds, false);
+    // Round 2 replaces round 1 only when it predicts the held-out openings better: a re-centred delta can be
+    // measured where the extension does little (e.g. AED varied at CED 0).
+    if (round == 0 || trial.heldout_error < cr.heldout_error) {
+      cr = trial;
+      cand_x_[c] = xs;
     }
-    cr.penalised_error = cr.heldout_error * penalty;
-    cr.gain_pct = 100 * (d.base_heldout_error - cr.penalised_error) / d.base_heldout_error;
-    d.candidates.push_back(cr);
+    const std::vector<double> next(fx.x.begin(), fx.x.begin() + static_cast<long>(nk_));
+    if (round == 0 && !moved(next, centre)) break;
+    centre = next;
   }
+  return cr;
+}
 
-  // 5. Confirmation of the best-ranked candidates (`confirm_top`) and the base model: real runs at each fold's fitted
-  // point on its held-out opening.
-  std::vector<size_t> ranked(d.candidates.size());
-  for (size_t c = 0; c < ranked.size(); ++c) ranked[c] = c;
-  std::stable_sort(ranked.begin(), ranked.end(), [&](size_t x, size_t y) {
-    return d.candidates[x].penalised_error < d.candidates[y].penalised_error;
+/// 5. Confirmation of the best-ranked candidates (`confirm_top`) and the base model: real runs at each fold's fitted
+/// point on its held-out opening.
+void Loop::confirm() {
+  ranked_.resize(d_.candidates.size());
+  for (size_t c = 0; c < ranked_.size(); ++c) ranked_[c] = c;
+  std::stable_sort(ranked_.begin(), ranked_.end(), [&](size_t x, size_t y) {
+    return d_.candidates[x].penalised_error < d_.candidates[y].penalised_error;
   });
-  ranked.resize(std::min(ranked.size(), static_cast<size_t>(cfg.confirm_top)));
-  const size_t n_conf = cfg.confirm_seeds.size();
-  {
-    // Order of the runs: base and the first-ranked candidate interleaved per fold and seed, then the others.
-    std::vector<Assignment> cp;
-    auto cand_point = [&](size_t c, size_t f, double slot, int s) {
-      return point(cand_x[c][f], slot, s, &d.candidates[c].candidate, round4(cand_x[c][f][nk]));
-    };
-    for (size_t f = 0; f < d.base_folds.size(); ++f) {
-      const double slot = d.openings_m[d.base_folds[f].held_out];
-      for (int s : cfg.confirm_seeds) {
-        cp.push_back(point(base_x[f], slot, s, nullptr, 0));
-        cp.push_back(cand_point(ranked[0], f, slot, s));
-      }
-    }
-    for (size_t r = 1; r < ranked.size(); ++r)
-      for (size_t f = 0; f < d.base_folds.size(); ++f)
-        for (int s : cfg.confirm_seeds)
-          cp.push_back(cand_point(ranked[r], f, d.openings_m[d.base_folds[f].held_out], s));
-    std::string names;
-    for (size_t c : ranked) names += (names.empty() ? "" : ", ") + d.candidates[c].candidate.name;
-    const auto recs = run_points((fs::path(in.out_dir) / "confirm").string(), cfg.base_case, cp, ro, cfg.angles,
-                                 d.solver_runs, "confirmation runs (base and " + names + ")");
-    auto run_index = [&](size_t model, size_t f, size_t s) {  // model 0: base, r + 1: ranked[r]
-      const size_t nf = d.base_folds.size();
-      if (model <= 1) return (f * n_conf + s) * 2 + model;
-      return 2 * nf * n_conf + ((model - 2) * nf + f) * n_conf + s;
-    };
-    // Seed scatter of each model's own confirmation runs, per observable: the mean of the per-fold sample variances
-    // (relative for mass loss and flow rate, as the measured scatter is).
-    std::vector<std::map<Observable, std::pair<double, int>>> own_var(ranked.size() + 1);
-    for (size_t model = 0; model <= ranked.size(); ++model)
-      for (size_t f = 0; f < d.base_folds.size(); ++f) {
-        FoldResult& fr = model == 0 ? d.base_folds[f] : d.candidates[ranked[model - 1]].folds[f];
-        fr.confirmed.assign(fr.test.size(), kNaN);
-        for (size_t j = 0; j < fr.test.size(); ++j) {
-          const Datum& x = d.data[fr.test[j]];
-          std::vector<double> v;
-          for (size_t s = 0; s < n_conf; ++s) v.push_back(value_of(recs[run_index(model, f, s)], x.observable));
-          fr.confirmed[j] = mean_finite(v);
-          double sd = std_finite(v);
-          if (relative_scale(x.observable)) sd /= std::abs(x.measured);
-          if (!std::isfinite(sd)) continue;
-          own_var[model][x.observable].first += sd * sd;
-          own_var[model][x.observable].second += 1;
-        }
-      }
-    // With `own_runs`, a model's confirmed errors are in units of its own predictive scatter: an extension that makes
-    // the flow or the heap more erratic predicts a noisier 3-seed mean than the base optimum's noise runs suggest,
-    // and measured against their scatter a right model would be off by more than 1.
-    for (size_t model = 0; model <= ranked.size(); ++model) {
-      std::vector<double> sg(d.data.size());
-      std::map<std::string, double>& out =
-          model == 0 ? d.base_confirm_scatter : d.candidates[ranked[model - 1]].confirm_scatter;
-      for (size_t i = 0; i < d.data.size(); ++i) {
-        const Datum& x = d.data[i];
-        sg[i] = x.sigma_confirm;
-        const auto it = own_var[model].find(x.observable);
-        if (!cfg.confirm_own_scatter || it == own_var[model].end()) continue;
-        const double s_rel = std::sqrt(it->second.first / it->second.second);
-        out[key_of(x.observable)] = s_rel;
-        const double s_own = relative_scale(x.observable) ? s_rel * std::abs(x.measured) : s_rel;
-        sg[i] = std::max(std::sqrt(x.rep_var_of_mean + s_own * s_own / static_cast<double>(n_conf)),
-                         floor_sigma(cfg, x.observable, x.measured));
-      }
-      std::vector<FoldResult>& folds = model == 0 ? d.base_folds : d.candidates[ranked[model - 1]].folds;
-      for (FoldResult& fr : folds) {
-        fr.confirmed_sigma.clear();
-        for (size_t i : fr.test) fr.confirmed_sigma.push_back(sg[i]);
-      }
-      double& err = model == 0 ? d.base_confirmed_error : d.candidates[ranked[model - 1]].confirmed_error;
-      err = heldout_rms(folds, true);
+  ranked_.resize(std::min(ranked_.size(), static_cast<size_t>(cfg_.confirm_top)));
+  const size_t n_conf = cfg_.confirm_seeds.size();
+  // Order of the runs: base and the first-ranked candidate interleaved per fold and seed, then the others.
+  std::vector<Assignment> cp;
+  auto cand_point = [&](size_t c, size_t f, double slot, int s) {
+    return point(cand_x_[c][f], slot, s, &d_.candidates[c].candidate, round4(cand_x_[c][f][nk_]));
+  };
+  for (size_t f = 0; f < d_.base_folds.size(); ++f) {
+    const double slot = d_.openings_m[d_.base_folds[f].held_out];
+    for (int s : cfg_.confirm_seeds) {
+      cp.push_back(point(base_x_[f], slot, s, nullptr, 0));
+      cp.push_back(cand_point(ranked_[0], f, slot, s));
     }
   }
-  d.confirm_own_scatter = cfg.confirm_own_scatter;
-  // The candidate the decision tests: among the confirmed ones whose surrogate shows the cut, the lowest confirmed
-  // error; the first-ranked when none does.
-  const double e0 = d.base_heldout_error;
-  auto sur_gain_of = [&](const CandidateResult& c) {
-    return c.penalised_error <= (1 - cfg.min_rel_gain_surrogate) * e0 &&
-           e0 - c.penalised_error >= cfg.min_abs_gain_surrogate;
+  for (size_t r = 1; r < ranked_.size(); ++r)
+    for (size_t f = 0; f < d_.base_folds.size(); ++f)
+      for (int s : cfg_.confirm_seeds) cp.push_back(cand_point(ranked_[r], f, d_.openings_m[d_.base_folds[f].held_out], s));
+  std::string names;
+  for (size_t c : ranked_) names += (names.empty() ? "" : ", ") + d_.candidates[c].candidate.name;
+  const auto recs = run_points((fs::path(in_.out_dir) / "confirm").string(), cfg_.base_case, cp, in_.run, cfg_.angles,
+                               d_.solver_runs, "confirmation runs (base and " + names + ")");
+  auto run_index = [&](size_t model, size_t f, size_t s) {  // model 0: base, r + 1: ranked_[r]
+    const size_t nf = d_.base_folds.size();
+    if (model <= 1) return (f * n_conf + s) * 2 + model;
+    return 2 * nf * n_conf + ((model - 2) * nf + f) * n_conf + s;
   };
-  int best = static_cast<int>(ranked[0]);
-  for (size_t c : ranked)
-    if (sur_gain_of(d.candidates[c]) &&
-        (!sur_gain_of(d.candidates[static_cast<size_t>(best)]) ||
-         d.candidates[c].confirmed_error < d.candidates[static_cast<size_t>(best)].confirmed_error))
-      best = static_cast<int>(c);
-  d.best_candidate = best;
-  d.confirmed_candidates = static_cast<int>(ranked.size());
+  auto folds_of_model = [&](size_t model) -> std::vector<FoldResult>& {
+    return model == 0 ? d_.base_folds : d_.candidates[ranked_[model - 1]].folds;
+  };
+  // Seed scatter of each model's own confirmation runs, per observable: the mean of the per-fold sample variances
+  // (relative for mass loss and flow rate, as the measured scatter is).
+  std::vector<std::map<Observable, std::pair<double, int>>> own_var(ranked_.size() + 1);
+  for (size_t model = 0; model <= ranked_.size(); ++model)
+    for (size_t f = 0; f < d_.base_folds.size(); ++f) {
+      FoldResult& fr = folds_of_model(model)[f];
+      fr.confirmed.assign(fr.test.size(), kNaN);
+      for (size_t j = 0; j < fr.test.size(); ++j) {
+        const Datum& x = d_.data[fr.test[j]];
+        std::vector<double> v;
+        for (size_t s = 0; s < n_conf; ++s) v.push_back(value_of(recs[run_index(model, f, s)], x.observable));
+        fr.confirmed[j] = mean_finite(v);
+        double sd = std_finite(v);
+        if (relative_scale(x.observable)) sd /= std::abs(x.measured);
+        if (!std::isfinite(sd)) continue;
+        own_var[model][x.observable].first += sd * sd;
+        own_var[model][x.observable].second += 1;
+      }
+    }
+  // With `own_runs`, a model's confirmed errors are in units of its own predictive scatter: an extension that makes
+  // the flow or the heap more erratic predicts a noisier 3-seed mean than the base optimum's noise runs suggest, and
+  // measured against their scatter a right model would be off by more than 1.
+  for (size_t model = 0; model <= ranked_.size(); ++model) {
+    std::vector<double> sg(d_.data.size());
+    std::map<std::string, double>& out =
+        model == 0 ? d_.base_confirm_scatter : d_.candidates[ranked_[model - 1]].confirm_scatter;
+    for (size_t i = 0; i < d_.data.size(); ++i) {
+      const Datum& x = d_.data[i];
+      sg[i] = x.sigma_confirm;
+      const auto it = own_var[model].find(x.observable);
+      if (!cfg_.confirm_own_scatter || it == own_var[model].end()) continue;
+      const double s_rel = std::sqrt(it->second.first / it->second.second);
+      out[key_of(x.observable)] = s_rel;
+      const double s_own = relative_scale(x.observable) ? s_rel * std::abs(x.measured) : s_rel;
+      sg[i] = std::max(std::sqrt(x.rep_var_of_mean + s_own * s_own / static_cast<double>(n_conf)),
+                       floor_sigma(cfg_, x.observable, x.measured));
+    }
+    std::vector<FoldResult>& folds = folds_of_model(model);
+    for (FoldResult& fr : folds) {
+      fr.confirmed_sigma.clear();
+      for (size_t i : fr.test) fr.confirmed_sigma.push_back(sg[i]);
+    }
+    double& err = model == 0 ? d_.base_confirmed_error : d_.candidates[ranked_[model - 1]].confirmed_error;
+    err = heldout_rms(folds, true);
+  }
+  d_.confirm_own_scatter = cfg_.confirm_own_scatter;
+}
 
-  // 6. Decision.
-  const CandidateResult& b = d.candidates[static_cast<size_t>(best)];
-  const double e0c = d.base_confirmed_error;
-  const bool misfit = e0c >= cfg.min_base_error;
-  const bool sur_gain = sur_gain_of(b);
-  const bool conf_gain = b.confirmed_error <= (1 - cfg.min_rel_gain) * e0c && e0c - b.confirmed_error >= cfg.min_abs_gain;
+bool Loop::surrogate_gain(const CandidateResult& c) const {
+  const double e0 = d_.base_heldout_error;
+  return c.penalised_error <= (1 - cfg_.min_rel_gain_surrogate) * e0 && e0 - c.penalised_error >= cfg_.min_abs_gain_surrogate;
+}
+
+/// The candidate the decision tests: among the confirmed ones whose surrogate shows the cut, the lowest confirmed
+/// error; the first-ranked when none does.
+void Loop::choose_best() {
+  int best = static_cast<int>(ranked_[0]);
+  for (size_t c : ranked_)
+    if (surrogate_gain(d_.candidates[c]) &&
+        (!surrogate_gain(d_.candidates[static_cast<size_t>(best)]) ||
+         d_.candidates[c].confirmed_error < d_.candidates[static_cast<size_t>(best)].confirmed_error))
+      best = static_cast<int>(c);
+  d_.best_candidate = best;
+  d_.confirmed_candidates = static_cast<int>(ranked_.size());
+}
+
+/// 6. Decision: a cause is named when the base misfits beyond the noise and the best candidate's cut shows in the
+/// surrogate and in the confirmation runs.
+void Loop::decide() {
+  const CandidateResult& b = d_.candidates[static_cast<size_t>(d_.best_candidate)];
+  const double e0 = d_.base_heldout_error;
+  const double e0c = d_.base_confirmed_error;
+  const bool misfit = e0c >= cfg_.min_base_error;
+  const bool sur_gain = surrogate_gain(b);
+  const bool conf_gain = b.confirmed_error <= (1 - cfg_.min_rel_gain) * e0c && e0c - b.confirmed_error >= cfg_.min_abs_gain;
   char buf[600];
   if (misfit && sur_gain && conf_gain) {
-    d.named_cause = b.candidate.name;
-    d.gain_pct = 100 * (e0c - b.confirmed_error) / e0c;
+    d_.named_cause = b.candidate.name;
+    d_.gain_pct = 100 * (e0c - b.confirmed_error) / e0c;
     std::snprintf(buf, sizeof buf,
                   "%s: held-out error %.2f -> %.2f noise units (surrogate, penalised), %.2f -> %.2f in confirmation "
                   "runs: a cut of %.0f %%, beyond the noise (thresholds: base >= %.2f, cut >= %.0f %% and >= %.2f units "
                   "confirmed, >= %.0f %% and >= %.2f units in the surrogate).",
-                  b.candidate.name.c_str(), e0, b.penalised_error, e0c, b.confirmed_error, d.gain_pct,
-                  cfg.min_base_error, 100 * cfg.min_rel_gain, cfg.min_abs_gain, 100 * cfg.min_rel_gain_surrogate,
-                  cfg.min_abs_gain_surrogate);
+                  b.candidate.name.c_str(), e0, b.penalised_error, e0c, b.confirmed_error, d_.gain_pct,
+                  cfg_.min_base_error, 100 * cfg_.min_rel_gain, cfg_.min_abs_gain, 100 * cfg_.min_rel_gain_surrogate,
+                  cfg_.min_abs_gain_surrogate);
   } else {
-    d.named_cause = "none";
+    d_.named_cause = "none";
     std::string why;
     if (!misfit) why = "the base model's held-out error is within the noise";
     else if (!sur_gain) why = "no candidate lowers the penalised held-out error enough";
@@ -817,12 +956,14 @@ Diagnosis diagnose(const DiagnoseInputs& in) {
                   "%.2f confirmed; thresholds: base >= %.2f, cut >= %.0f %% and >= %.2f units confirmed, >= %.0f "
                   "%% and >= %.2f units in the surrogate).",
                   why.c_str(), e0, e0c, b.candidate.name.c_str(), b.penalised_error, b.confirmed_error,
-                  cfg.min_base_error, 100 * cfg.min_rel_gain, cfg.min_abs_gain, 100 * cfg.min_rel_gain_surrogate,
-                  cfg.min_abs_gain_surrogate);
+                  cfg_.min_base_error, 100 * cfg_.min_rel_gain, cfg_.min_abs_gain, 100 * cfg_.min_rel_gain_surrogate,
+                  cfg_.min_abs_gain_surrogate);
   }
-  d.verdict = buf;
-  write_diagnosis(d, in.out_dir);
-  return d;
+  d_.verdict = buf;
 }
+
+}  // namespace
+
+Diagnosis diagnose(const DiagnoseInputs& in) { return Loop(in).run(); }
 
 }  // namespace dd::calib
