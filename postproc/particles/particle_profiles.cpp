@@ -94,8 +94,41 @@ void BandOptions::validate() const {
   else if (!(isolation_diameters > 0.0)) bad << "isolation_diameters = " << isolation_diameters << " must be > 0";
   else if (!(slice_thickness_diameters > 0.0))
     bad << "slice_thickness_diameters = " << slice_thickness_diameters << " must be > 0";
+  else if (!(front_depth_diameters > 0.0)) bad << "front_depth_diameters = " << front_depth_diameters << " must be > 0";
+  else if (!(wall_gap_diameters >= 0.0)) bad << "wall_gap_diameters = " << wall_gap_diameters << " must be >= 0";
   if (!bad.str().empty()) throw InputError("options", bad.str());
 }
+
+const char* to_string(DepthRegion r) {
+  return r == DepthRegion::front ? "front" : r == DepthRegion::bulk ? "bulk" : "all";
+}
+
+DepthRegion parse_depth_region(const std::string& text, const std::string& what) {
+  for (DepthRegion r : {DepthRegion::all, DepthRegion::front, DepthRegion::bulk})
+    if (text == to_string(r)) return r;
+  throw InputError(what, "depth region \"" + text + "\" is not one of \"all\", \"front\", \"bulk\"");
+}
+
+namespace {
+
+/// The depth range [y0, y1] a region reads of a box of half depth `hd`, for particles of diameter `d`; InputError
+/// when the region leaves nothing of the box.
+void depth_range(const BandOptions& opt, double hd, double d, const std::string& source, double& y0, double& y1) {
+  y0 = -hd;
+  y1 = hd;
+  if (opt.depth_region == DepthRegion::front) {
+    y1 = std::min(hd, -hd + opt.front_depth_diameters * d);
+  } else if (opt.depth_region == DepthRegion::bulk) {
+    y0 = -hd + opt.wall_gap_diameters * d;
+    y1 = hd - opt.wall_gap_diameters * d;
+  }
+  if (!(y1 > y0))
+    throw InputError(source, "depth region \"" + std::string(to_string(opt.depth_region)) + "\" leaves no depth of a " +
+                                 std::to_string(2 * hd) + " m deep box (wall gap " +
+                                 std::to_string(opt.wall_gap_diameters) + " diameters of " + std::to_string(d) + " m)");
+}
+
+}  // namespace
 
 std::size_t count_outside_apparatus(const Particles& p, const ApparatusGeometry& g) {
   std::size_t n = 0;
@@ -122,27 +155,32 @@ DrawdownProfiles profiles_from_particles(const Particles& p, const ApparatusGeom
   std::vector<Candidate> tops, left, right, heap;
   const double hw = 0.5 * g.upper_width_m, hd = 0.5 * g.upper_depth_m;
   const double lw = 0.5 * g.lower_width_m, ld = 0.5 * g.lower_depth_m;
+  double uy0, uy1, ly0, ly1;  // the depth each box's profiles read
+  depth_range(opt, hd, d, p.source, uy0, uy1);
+  depth_range(opt, ld, d, p.source, ly0, ly1);
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (iso[i]) continue;
     const Eigen::Vector3d& x = p.position_m[i];
     const double r = p.radius_m[i];
     const ApparatusRegion where = apparatus_region(g, x);
     if (where == ApparatusRegion::upper_box) {
+      if (x.y() < uy0 || x.y() > uy1) continue;
       tops.push_back({x.x(), x.y(), x.z() + r});
       if (x.x() < 0.0) left.push_back({x.z(), x.y(), x.x() + r});
       else right.push_back({x.z(), x.y(), -(x.x() - r)});
     } else if (where == ApparatusRegion::lower_box) {
+      if (x.y() < ly0 || x.y() > ly1) continue;
       heap.push_back({x.x(), x.y(), x.z() + r});
     }
   }
   DrawdownProfiles out;
   out.resolution_m = band;
-  out.upper_tops = banded_extreme(tops, -hw, hw, band, -hd, hd, slice, nan);
+  out.upper_tops = banded_extreme(tops, -hw, hw, band, uy0, uy1, slice, nan);
   const double top_z = g.upper_height_m;
-  for (auto& q : banded_extreme(left, 0.0, top_z, band, -hd, hd, slice, nan)) out.crater_left.emplace_back(q.y(), q.x());
-  for (auto& q : banded_extreme(right, 0.0, top_z, band, -hd, hd, slice, nan))
+  for (auto& q : banded_extreme(left, 0.0, top_z, band, uy0, uy1, slice, nan)) out.crater_left.emplace_back(q.y(), q.x());
+  for (auto& q : banded_extreme(right, 0.0, top_z, band, uy0, uy1, slice, nan))
     out.crater_right.emplace_back(-q.y(), q.x());
-  out.heap = banded_extreme(heap, -lw, lw, band, -ld, ld, slice, g.lower_floor_z_m());
+  out.heap = banded_extreme(heap, -lw, lw, band, ly0, ly1, slice, g.lower_floor_z_m());
   return out;
 }
 

@@ -1,18 +1,35 @@
 #pragma once
 /// Free-surface profiles of a draw-down test from particle positions (banding, peer practice of
 /// docs/physics.md "Angle measurement from particle positions").
+#include <string>
+
 #include "postproc/drawdown/drawdown_profiles.hpp"
 #include "postproc/particles/particles.hpp"
 #include "solver/geometry/apparatus_geometry.hpp"
 
 namespace dd::postproc {
 
+/// Which depth (y) of the boxes the profiles read (docs/angles.md "Depth regions"):
+/// - all: every slice from the front to the back wall;
+/// - front: only particles within `front_depth_diameters` of the front (Perspex) wall, as the camera sees the
+///   crater and heap through it;
+/// - bulk: only particles farther than `wall_gap_diameters` from the front and back walls, leaving out the layer
+///   that wall adhesion can hold on them.
+enum class DepthRegion { all, front, bulk };
+
 struct BandOptions {
   double band_width_diameters = 1.0;      ///< band width across x (or z for crater walls), particle diameters
   double isolation_diameters = 1.5;       ///< a particle without a neighbour centre within this is skipped
   double slice_thickness_diameters = 4.0; ///< depth (y) slice thickness; per-slice tops are averaged over slices
+  DepthRegion depth_region = DepthRegion::all;
+  double front_depth_diameters = 1.0;     ///< front: centres within this of the front wall, particle diameters
+  double wall_gap_diameters = 2.0;        ///< bulk: centres farther than this from both walls, particle diameters
   void validate() const;                  ///< throws InputError naming the bad value
 };
+
+/// "all", "front", "bulk"; parse_depth_region throws InputError naming `what` and the allowed values.
+const char* to_string(DepthRegion r);
+DepthRegion parse_depth_region(const std::string& text, const std::string& what);
 
 /// Builds the profiles: per depth slice and band the extreme non-isolated particle surface (top z + r for heights,
 /// innermost edge for crater walls), then the mean over the slices. Diameter = 2 x median radius.

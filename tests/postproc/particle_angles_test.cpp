@@ -66,3 +66,62 @@ TEST_CASE("bad fit and band options are rejected with the option named", "[postp
   CHECK_THROWS_AS(b.validate(), InputError);
   CHECK_THROWS_AS(profiles_from_particles(Particles{}, dd::ApparatusGeometry{}, BandOptions{}), InputError);
 }
+
+namespace {
+/// The particles of `p` whose centre lies in [y0, y1), with their radii.
+Particles depth_part(const Particles& p, double y0, double y1) {
+  Particles out;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.position_m[i].y() >= y0 && p.position_m[i].y() < y1) {
+      out.position_m.push_back(p.position_m[i]);
+      out.radius_m.push_back(p.radius_m[i]);
+    }
+  return out;
+}
+void append(Particles& to, const Particles& from) {
+  to.position_m.insert(to.position_m.end(), from.position_m.begin(), from.position_m.end());
+  to.radius_m.insert(to.radius_m.end(), from.radius_m.begin(), from.radius_m.end());
+}
+double shear_mean(const Particles& p, const dd::ApparatusGeometry& g, DepthRegion region) {
+  BandOptions b;
+  b.depth_region = region;
+  const DrawdownAngles a = fit_drawdown(profiles_from_particles(p, g, b), g, FitOptions{});
+  return 0.5 * (a.get(Quantity::shear, Side::left).angle_deg + a.get(Quantity::shear, Side::right).angle_deg);
+}
+}  // namespace
+
+TEST_CASE("depth regions: the front view reads the layer at the front wall, the bulk leaves out both wall layers",
+          "[postproc][particles]") {
+  // The front 6 mm (one diameter) of the upper box from a crater of 86 deg, the back 6 mm from one of 89 deg (layers
+  // that adhesion holds on the walls where the bulk has left), the rest from one of 75 deg.
+  const double r = 0.003, d = 2 * r;
+  SyntheticScene front, back, bulk;
+  front.shear_left_deg = front.shear_right_deg = 86.0;
+  back.shear_left_deg = back.shear_right_deg = 89.0;
+  bulk.shear_left_deg = bulk.shear_right_deg = 75.0;
+  const dd::ApparatusGeometry& g = bulk.geometry;
+  const double hd = 0.5 * g.upper_depth_m;
+  Particles p = depth_part(synthetic_heap(front, r, 11), -1.0, -hd + d);
+  append(p, depth_part(synthetic_heap(bulk, r, 12), -hd + d, hd - d));
+  append(p, depth_part(synthetic_heap(back, r, 13), hd - d, 1.0));
+  p.source = "synthetic";
+  CHECK(shear_mean(p, g, DepthRegion::front) == Approx(86.0).margin(1.0));
+  CHECK(shear_mean(p, g, DepthRegion::bulk) == Approx(75.0).margin(0.5));
+  // Every slice at once: the slices at the walls take the layers' innermost edge, which steepens the mean.
+  CHECK(shear_mean(p, g, DepthRegion::all) > 76.5);
+}
+
+TEST_CASE("depth regions: names parse, a bad name and a gap wider than the box are rejected", "[postproc][particles]") {
+  CHECK(parse_depth_region("front", "--depth-region") == DepthRegion::front);
+  CHECK(parse_depth_region("bulk", "--depth-region") == DepthRegion::bulk);
+  CHECK(parse_depth_region("all", "--depth-region") == DepthRegion::all);
+  CHECK_THROWS_WITH(parse_depth_region("middle", "--depth-region"), Catch::Contains("\"front\""));
+  SyntheticScene sc;
+  BandOptions b;
+  b.depth_region = DepthRegion::bulk;
+  b.wall_gap_diameters = 10;  // 2 x 60 mm of a 100 mm deep box
+  CHECK_THROWS_WITH(profiles_from_particles(synthetic_heap(sc, 0.003, 5), sc.geometry, b),
+                    Catch::Contains("leaves no depth"));
+  b.wall_gap_diameters = -1;
+  CHECK_THROWS_WITH(b.validate(), Catch::Contains("wall_gap_diameters"));
+}
