@@ -108,10 +108,11 @@ DD_INLINE LaneResult contact_kernel(const PairConstants& pc, const LaneContact& 
   r.torque_i = -g.lever_i * n_x_ft;
   r.torque_j = -g.lever_j * n_x_ft;
 
-  // Rolling limit mu_r R* (F + w F_coh), F = k_n delta (CDT) or f_limit (EPSD/EPSD2), w =
+  // Rolling limit mu_r R* (F + w F_coh), F = the elastic normal force (CDT; k_n delta under Hertz, the cohesion
+  // model's own under a model that replaces Hertz, e.g. Luding's) or f_limit (EPSD/EPSD2), w =
   // contact.rolling_cohesion_weight (candidate extension): w = 0 is the base model exactly (F + 0 = F).
   if constexpr (Rolling != RollingModel::kNone) {
-    double f_roll = Rolling == RollingModel::kCdt ? hz.k_n * g.delta : f_limit;
+    double f_roll = Rolling == RollingModel::kCdt ? nt.elastic : f_limit;
     if constexpr (Cohesion::kForce) f_roll += pc.rolling_cohesion_weight * f_coh;
     const L3 w_r = tangential_part(g.w_i - g.w_j, n);  // torsion does not roll
     L3 m_r;

@@ -44,9 +44,6 @@ TEST_CASE("momentum conservation and rotation invariance for every contact law",
   for (RollingModel rm : {RollingModel::kNone, RollingModel::kCdt, RollingModel::kEpsd, RollingModel::kEpsd2}) {
     for (CohesionModel cm :
          {CohesionModel::kNone, CohesionModel::kSjkr, CohesionModel::kSjkr2, CohesionModel::kLuding}) {
-      // Not covered: CDT with Luding's contact, whose rotated trajectory drifts apart beyond these tolerances
-      // within the 400 steps (not explained yet; the other rolling models pass with it).
-      if (rm == RollingModel::kCdt && cm == CohesionModel::kLuding) continue;
       DYNAMIC_SECTION("rolling " << to_string(rm) << ", cohesion " << to_string(cm)) {
         test::Material mat{1e8, 0.3, 2083, 0.5, 0.5, 0.3, 0.3, 3e5};
         auto setup = test::free_space(mat, 2e-6, 0.2);
