@@ -1,5 +1,5 @@
 // dem-angles: thin CLI over dd_postproc. Parses flags into options, calls the library, maps errors to exit codes
-// (2 bad input or configuration, 4 I/O error, 1 anything else).
+// (docs/errors.md: 2 bad input or configuration, 4 I/O error, 1 anything else).
 #include <CLI/CLI.hpp>
 
 #include <filesystem>
@@ -27,9 +27,6 @@ namespace pp = dd::postproc;
 namespace fs = std::filesystem;
 
 namespace {
-
-constexpr int kExitBadInput = 2;
-constexpr int kExitIo = 4;
 
 std::pair<double, double> parse_pair(const std::string& s, const std::string& what) {
   std::stringstream ss(s);
@@ -145,11 +142,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : kExitBadInput;
+    return app.exit(e) == 0 ? dd::kExitOk : dd::kExitConfigError;
   }
 
-  int worst = 0;
+  int worst = dd::kExitOk;
   try {
     const auto [lo, hi] = parse_pair(co.fit_range, "--fit-range");
     mo.photo.fit.range_lo = lo;
@@ -280,7 +276,7 @@ int main(int argc, char** argv) {
         }
         if (!keep_going) throw;
         std::cerr << "dem-angles: skipped: " << e.what() << "\n";
-        worst = std::max(worst, dynamic_cast<const pp::IoError*>(&e) ? kExitIo : kExitBadInput);
+        worst = std::max(worst, e.exit_code());
       }
     }
     const auto agg = pp::aggregate_by_opening(rows);
@@ -291,18 +287,8 @@ int main(int argc, char** argv) {
     if (!json.empty()) stage(outputs, json, pp::to_json(rows, agg));
     outputs.commit();
     std::cout << pp::to_console(rows, agg);
-  } catch (const dd::IoError& e) {  // the checked writer (solver/io/safe_file.hpp): a full disk, a failed rename
-    std::cerr << "dem-angles: I/O error: " << e.what() << "\n";
-    return kExitIo;
-  } catch (const pp::IoError& e) {
-    std::cerr << "dem-angles: I/O error: " << e.what() << "\n";
-    return kExitIo;
-  } catch (const pp::Error& e) {
-    std::cerr << "dem-angles: bad input: " << e.what() << "\n";
-    return kExitBadInput;
   } catch (const std::exception& e) {
-    std::cerr << "dem-angles: error: " << e.what() << "\n";
-    return 1;
+    return dd::report_error("dem-angles", e);  // docs/errors.md
   }
   return worst;
 }

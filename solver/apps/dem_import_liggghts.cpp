@@ -4,7 +4,6 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
-#include <iostream>
 
 #include "solver/case/case_file.hpp"
 #include "solver/core/errors.hpp"
@@ -129,18 +128,11 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : dd::kExitConfigError;
+    return app.exit(e) == 0 ? dd::kExitOk : dd::kExitConfigError;
   }
   try {
     return run(o);
-  } catch (const dd::ConfigError& e) {
-    std::cerr << "dem-import-liggghts: bad input: " << e.what() << "\n";
-    return dd::kExitConfigError;
-  } catch (const dd::IoError& e) {
-    std::cerr << "dem-import-liggghts: I/O error: " << e.what() << "\n";
-    return dd::kExitIoError;
   } catch (const std::exception& e) {
-    std::cerr << "dem-import-liggghts: internal error: " << e.what() << "\n";
-    return dd::kExitFailure;
+    return dd::report_error("dem-import-liggghts", e);  // docs/errors.md
   }
 }

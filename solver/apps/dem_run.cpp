@@ -135,34 +135,18 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : dd::kExitConfigError;
+    return app.exit(e) == 0 ? dd::kExitOk : dd::kExitConfigError;
   }
   if (print_schema) {
     std::cout << dd::case_schema_markdown();
-    return 0;
-  }
-  if (o.case_path.empty()) {
-    std::cerr << "dem-run: a case file is required (see --help)\n";
-    return dd::kExitConfigError;
+    return dd::kExitOk;
   }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   try {
+    if (o.case_path.empty()) throw dd::ConfigError("a case file is required (see --help)");
     return run(o);
-  } catch (const dd::ConfigError& e) {
-    std::cerr << "dem-run: configuration error: " << e.what() << "\n";
-    return dd::kExitConfigError;
-  } catch (const dd::PhysicsError& e) {
-    std::cerr << "dem-run: unstable run stopped: " << e.what() << "\n";
-    return dd::kExitPhysicsError;
-  } catch (const dd::IoError& e) {
-    std::cerr << "dem-run: I/O error: " << e.what() << "\n";
-    return dd::kExitIoError;
-  } catch (const dd::Interrupted& e) {
-    std::cerr << "dem-run: interrupted: " << e.what() << "\n";
-    return dd::kExitInterrupted;
   } catch (const std::exception& e) {
-    std::cerr << "dem-run: internal error: " << e.what() << "\n";
-    return dd::kExitFailure;
+    return dd::report_error("dem-run", e);  // docs/errors.md
   }
 }
