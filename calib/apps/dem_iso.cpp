@@ -1,7 +1,6 @@
 // dem-iso: iso-band calibration analysis of a results table against a measurement file (docs/calibration.md).
 #include <CLI/CLI.hpp>
 #include <cstdio>
-#include <iostream>
 
 #include "calib/errors.hpp"
 #include "calib/plot/plot.hpp"
@@ -22,7 +21,8 @@ struct Options {
   bool no_flow_constraint = false, no_plots = false;
 };
 
-int run(const Options& o) {
+/// The one verb: surfaces, bands and their overlap; report and figures into --out.
+int cmd_analyse(const Options& o) {
   using namespace dd::calib;
   const auto runs = read_results_csv(o.results);
   const auto m = read_measurements(o.measurements, o.band);
@@ -46,7 +46,7 @@ int run(const Options& o) {
                 c.ced_j_m3, to_string(c.verdict), c.parts, 100 * c.overlap_fraction, c.best.friction_pp,
                 c.best.rolling_friction, 100 * c.best.rms_rel_error, c.n_unstable + c.n_failed, c.n_runs);
   std::printf("report: %s/report.md, %s/report.json\n", o.out.c_str(), o.out.c_str());
-  return 0;
+  return dd::kExitOk;
 }
 
 }  // namespace
@@ -69,15 +69,11 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    return app.exit(e) == 0 ? dd::kExitOk : dd::kExitConfigError;
   }
   try {
-    return run(o);
-  } catch (const dd::calib::InputError& e) {
-    std::cerr << "dem-iso: " << e.what() << "\n";
-    return 2;
+    return cmd_analyse(o);
   } catch (const std::exception& e) {
-    std::cerr << "dem-iso: " << e.what() << "\n";
-    return 1;
+    return dd::report_error("dem-iso", e);  // docs/errors.md
   }
 }

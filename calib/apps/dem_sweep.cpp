@@ -3,7 +3,6 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
-#include <iostream>
 
 #include "calib/errors.hpp"
 #include "calib/sweep/bounds_sweep.hpp"
@@ -15,6 +14,8 @@
 
 namespace {
 
+using namespace dd::calib;
+
 struct Options {
   std::string design, dir, solver;
   int procs = 1, threads = 1, max_runs = -1, index = -1, max_parallel = 0;
@@ -22,7 +23,7 @@ struct Options {
   bool quiet = false;
   std::vector<double> wide;
   double ced_min = 1e4, ced_max = 1e7, rel_tol = 0.05;
-  dd::calib::AngleOptions angles;
+  AngleOptions angles;
 };
 
 std::string exe_path() {
@@ -31,21 +32,84 @@ std::string exe_path() {
   return ec ? "dem-sweep" : p.string();
 }
 
-dd::calib::RunOptions run_options(const Options& o) {
-  dd::calib::RunOptions r;
-  r.solver = o.solver.empty() ? dd::calib::default_solver_path() : o.solver;
+RunOptions run_options(const Options& o) {
+  RunOptions r;
+  r.solver = o.solver.empty() ? default_solver_path() : o.solver;
   r.procs = o.procs;
   r.threads = o.threads;
   r.max_runs = o.max_runs;
   r.progress = !o.quiet;
-  if (!std::filesystem::exists(r.solver)) throw dd::calib::InputError(r.solver, "solver not found (use --solver)");
+  if (!std::filesystem::exists(r.solver)) throw InputError(r.solver, "solver not found (use --solver)");
   return r;
+}
+
+int cmd_plan(const Options& o) {
+  const Manifest m = plan(read_design(o.design), o.dir);
+  std::printf("%zu runs planned in %s/manifest.csv\n", m.rows.size(), o.dir.c_str());
+  return dd::kExitOk;
+}
+
+/// Exit 1 when a run failed (its row is marked failed); unstable runs count as done.
+int cmd_run(const Options& o) {
+  const SweepSummary s = run_sweep(read_manifest(o.dir), run_options(o));
+  std::printf("%d/%d runs have a run file; this invocation: %d ok, %d unstable, %d failed; %d not started\n",
+              s.skipped + s.ok + s.unstable, s.total, s.ok, s.unstable, s.failed, s.remaining);
+  if (s.busy) std::printf("%d runs left to another runner (their rows were locked)\n", s.busy);
+  return s.failed ? dd::kExitRunFailed : dd::kExitOk;
+}
+
+int cmd_run_one(const Options& o) {
+  const Manifest m = read_manifest(o.dir);
+  if (o.index < 0 || o.index >= static_cast<int>(m.rows.size()))
+    throw InputError(o.dir, "--index " + std::to_string(o.index) + " outside 0.." + std::to_string(m.rows.size() - 1));
+  const auto& row = m.rows[o.index];
+  if (run_file_usable(run_file(m.dir, row.run_id))) return dd::kExitOk;
+  const RowOutcome out = run_row(m, row, run_options(o));
+  const bool done = out == RowOutcome::ok || out == RowOutcome::unstable || out == RowOutcome::skipped;
+  return done ? dd::kExitOk : dd::kExitRunFailed;
+}
+
+int cmd_emit_slurm(const Options& o) {
+  SlurmOptions so;
+  so.sweep_exe = exe_path();
+  so.solver = std::filesystem::absolute(run_options(o).solver).string();
+  so.threads = o.threads;
+  so.max_parallel = o.max_parallel;
+  so.partition = o.partition;
+  so.time_limit = o.time_limit;
+  std::printf("%s\n", emit_slurm(read_manifest(o.dir), so).c_str());
+  return dd::kExitOk;
+}
+
+int cmd_bounds(const Options& o) {
+  BoundsOptions bo;
+  bo.dir = o.dir;
+  bo.wide_openings = o.wide;
+  bo.ced_min_j_m3 = o.ced_min;
+  bo.ced_max_j_m3 = o.ced_max;
+  bo.rel_tol = o.rel_tol;
+  bo.run = run_options(o);
+  bo.run.progress = false;
+  const BoundsResult r = run_ced_bounds(read_design(o.design), bo);
+  std::printf("field mu_pp [%g, %g] x mu_r [%g, %g]; %d evaluations, %d new solver runs (log: %s/bounds.csv)\n",
+              r.field.x0, r.field.x1, r.field.y0, r.field.y1, r.bounds.evaluations, r.solver_runs, o.dir.c_str());
+  std::printf("lower_ced_j_m3 = %.6g   # below: every corner flows at every wide opening\n", r.bounds.lower_j_m3);
+  std::printf("upper_ced_j_m3 = %.6g   # above: the lowest-friction corner arches at every wide opening\n",
+              r.bounds.upper_j_m3);
+  return dd::kExitOk;
+}
+
+int cmd_collect(const Options& o) {
+  const auto rows = collect_to_csv(read_manifest(o.dir), o.angles);
+  size_t ok = 0;
+  for (const auto& r : rows) ok += r.status == RunStatus::ok;
+  std::printf("%zu rows (%zu ok) in %s/results.csv\n", rows.size(), ok, o.dir.c_str());
+  return dd::kExitOk;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  using namespace dd::calib;
   CLI::App app{"dem-sweep: plan, run and collect DEM parameter sweeps"};
   app.require_subcommand(1);
   Options o;
@@ -90,62 +154,16 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    return app.exit(e) == 0 ? dd::kExitOk : dd::kExitConfigError;
   }
+  const std::pair<CLI::App*, int (*)(const Options&)> verbs[] = {
+      {plan_cmd, cmd_plan},        {run_cmd, cmd_run},       {one_cmd, cmd_run_one},
+      {slurm_cmd, cmd_emit_slurm}, {bounds_cmd, cmd_bounds}, {collect_cmd, cmd_collect}};
   try {
-    if (*plan_cmd) {
-      const Manifest m = plan(read_design(o.design), o.dir);
-      std::printf("%zu runs planned in %s/manifest.csv\n", m.rows.size(), o.dir.c_str());
-    } else if (*run_cmd) {
-      const SweepSummary s = run_sweep(read_manifest(o.dir), run_options(o));
-      std::printf("%d/%d runs have a run file; this invocation: %d ok, %d unstable, %d failed; %d not started\n",
-                  s.skipped + s.ok + s.unstable, s.total, s.ok, s.unstable, s.failed, s.remaining);
-      if (s.busy) std::printf("%d runs left to another runner (their rows were locked)\n", s.busy);
-      return s.failed ? 1 : 0;
-    } else if (*one_cmd) {
-      const Manifest m = read_manifest(o.dir);
-      if (o.index < 0 || o.index >= static_cast<int>(m.rows.size()))
-        throw InputError(o.dir, "--index " + std::to_string(o.index) + " outside 0.." + std::to_string(m.rows.size() - 1));
-      const auto& row = m.rows[o.index];
-      if (run_file_usable(run_file(m.dir, row.run_id))) return 0;
-      const RowOutcome out = run_row(m, row, run_options(o));
-      return out == RowOutcome::ok || out == RowOutcome::unstable || out == RowOutcome::skipped ? 0 : 1;
-    } else if (*slurm_cmd) {
-      SlurmOptions so;
-      so.sweep_exe = exe_path();
-      so.solver = std::filesystem::absolute(run_options(o).solver).string();
-      so.threads = o.threads;
-      so.max_parallel = o.max_parallel;
-      so.partition = o.partition;
-      so.time_limit = o.time_limit;
-      std::printf("%s\n", emit_slurm(read_manifest(o.dir), so).c_str());
-    } else if (*bounds_cmd) {
-      BoundsOptions bo;
-      bo.dir = o.dir;
-      bo.wide_openings = o.wide;
-      bo.ced_min_j_m3 = o.ced_min;
-      bo.ced_max_j_m3 = o.ced_max;
-      bo.rel_tol = o.rel_tol;
-      bo.run = run_options(o);
-      bo.run.progress = false;
-      const BoundsResult r = run_ced_bounds(read_design(o.design), bo);
-      std::printf("field mu_pp [%g, %g] x mu_r [%g, %g]; %d evaluations, %d new solver runs (log: %s/bounds.csv)\n",
-                  r.field.x0, r.field.x1, r.field.y0, r.field.y1, r.bounds.evaluations, r.solver_runs, o.dir.c_str());
-      std::printf("lower_ced_j_m3 = %.6g   # below: every corner flows at every wide opening\n", r.bounds.lower_j_m3);
-      std::printf("upper_ced_j_m3 = %.6g   # above: the lowest-friction corner arches at every wide opening\n",
-                  r.bounds.upper_j_m3);
-    } else if (*collect_cmd) {
-      const auto rows = collect_to_csv(read_manifest(o.dir), o.angles);
-      size_t ok = 0;
-      for (const auto& r : rows) ok += r.status == RunStatus::ok;
-      std::printf("%zu rows (%zu ok) in %s/results.csv\n", rows.size(), ok, o.dir.c_str());
-    }
-    return 0;
-  } catch (const InputError& e) {
-    std::cerr << "dem-sweep: " << e.what() << "\n";
-    return 2;
+    for (const auto& [verb, cmd] : verbs)
+      if (*verb) return cmd(o);
+    return dd::kExitOk;  // not reached: CLI11 requires one verb
   } catch (const std::exception& e) {
-    std::cerr << "dem-sweep: " << e.what() << "\n";
-    return 1;
+    return dd::report_error("dem-sweep", e);  // docs/errors.md
   }
 }
