@@ -41,7 +41,7 @@ struct CalibrateRequest {
 
 /// Runs one verb; prints what it did to `out` (`run` that stops with runs still to do, a SLURM array to submit or
 /// --max-runs reached, says so and returns normally, as `dem-sweep run --max-runs` does). Throws InputError (bad
-/// input) or RunError (runs, I/O).
+/// input), dd::IoError (a file), dd::Interrupted (a stop signal) or RunError (runs).
 void calibrate_main(const CalibrateRequest& r, std::ostream& out);
 
 /// A calibration folder read back: its configuration, measurements, targets and runs.

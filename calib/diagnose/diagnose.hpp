@@ -164,7 +164,8 @@ void pool_angle_delta(const std::vector<Datum>& data, AngleDelta mode, const std
                       std::vector<double>& delta);
 
 /// Runs the loop; resumable (finished runs in OUT/<stage>/runs are reused). Writes OUT/report.md,
-/// OUT/report.json and OUT/heldout_errors.{png,svg}. Throws InputError / RunError.
+/// OUT/report.json and OUT/heldout_errors.{png,svg}. Throws InputError, dd::IoError,
+/// dd::Interrupted (a stop signal) or RunError (runs).
 Diagnosis diagnose(const DiagnoseInputs& in);
 
 /// Synthetic "measured" data: the truth of the config's [synth] table plus, unless `null_model`, one candidate

@@ -64,7 +64,7 @@ void marker_star(cairo_t* cr, double x, double y, double r);
 
 /// Renders `draw` to base.png and base.svg, both written whole or neither (each encoded in memory, then written
 /// by the checked writer of solver/io/safe_file.hpp). With `outputs`, both are only staged there and appear when
-/// the caller commits the set (a command's outputs together). Throws RunError naming the file.
+/// the caller commits the set (a command's outputs together). Throws dd::IoError naming the file (RunError if cairo cannot encode).
 void render(const std::string& base, const Frame& f, const std::function<void(cairo_t*)>& draw,
             dd::io::OutputSet* outputs = nullptr);
 

@@ -87,12 +87,12 @@ BoundsResult run_ced_bounds(const Design& d, const BoundsOptions& o) {
     if (!log.is_open()) {
       const bool new_log = !fs::exists(log_path);
       log.open(log_path, std::ios::app);
-      if (!log) throw RunError("cannot write " + log_path);
+      if (!log) throw dd::IoError("cannot write " + log_path);
       if (new_log)
         log << "run_id,friction_pp,rolling_friction,ced_j_m3,slot_width_m,status,flow_state,mass_loss_kg,cached\n";
     }
     log << text << std::flush;
-    if (!log) throw RunError(log_path + ": write failed (disk full?)");
+    if (!log) throw dd::IoError(log_path + ": write failed (disk full?)");
   };
 
   auto flows = [&](double mu_pp, double mu_r, double ced, double slot) {

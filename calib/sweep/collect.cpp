@@ -185,11 +185,7 @@ std::vector<RunRecord> collect_to_csv(const Manifest& m, const AngleOptions& ang
   dd::io::OutputSet outputs;  // results.csv and results.h5 together or not at all
   write_results_csv((fs::path(m.dir) / "results.csv").string(), rows, &outputs);
   write_results_h5((fs::path(m.dir) / "results.h5").string(), rows, &outputs);
-  try {
-    outputs.commit();
-  } catch (const dd::IoError& e) {
-    throw RunError(e.what());
-  }
+  outputs.commit();
   return rows;
 }
 

@@ -58,9 +58,7 @@ Manifest plan(const Design& d, const std::string& dir) {
     const std::string design = dd::io::read_input_file(d.source, std::uint64_t{1} << 26, "design file");
     outputs.add((fs::path(dir) / "design.toml").string(), design);
     outputs.commit();
-  } catch (const dd::IoError& e) {
-    throw RunError(e.what());
-  } catch (const dd::ConfigError& e) {
+  } catch (const dd::ConfigError& e) {  // the design is no regular file (a read or write failure stays dd::IoError)
     throw InputError(d.source, e.what());
   }
   return m;

@@ -63,7 +63,7 @@ class StopSignals {
 };
 
 /// Ends the runs still going: SIGTERM to each child's process group (dem-run writes its checkpoint and exits), then,
-/// after `grace_s`, SIGKILL to what is left; every child is reaped. Throws RunError naming the signal.
+/// after `grace_s`, SIGKILL to what is left; every child is reaped. Throws dd::Interrupted naming the signal.
 [[noreturn]] void stop_children(std::map<pid_t, const ManifestRow*>& running, int sig, double grace_s = 60.0) {
   for (const auto& [pid, row] : running) ::kill(-pid, SIGTERM);
   const auto t0 = std::chrono::steady_clock::now();
@@ -83,7 +83,7 @@ class StopSignals {
     }
     ::usleep(20000);
   }
-  throw RunError("stopped by signal " + std::to_string(sig) + " (" + strsignal(sig) +
+  throw dd::Interrupted("stopped by signal " + std::to_string(sig) + " (" + strsignal(sig) +
                  "); the runs in progress were ended (dem-run keeps a checkpoint); run the sweep again to continue");
 }
 
@@ -103,7 +103,7 @@ class RowLock {
     fs::create_directories(dir, ec);
     path_ = (dir / (row.run_id + ".lock")).string();
     fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT, 0644);
-    if (fd_ < 0) throw RunError("cannot open the lock file " + path_ + ": " + std::strerror(errno));
+    if (fd_ < 0) throw dd::IoError("cannot open the lock file " + path_ + ": " + std::strerror(errno));
     if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
       ::close(fd_);
       fd_ = -1;
@@ -196,7 +196,7 @@ RowOutcome classify(const Manifest& m, const ManifestRow& row, int wstatus) {
   try {
     dd::io::write_file_atomic(fail_file(m.dir, row.run_id), f.str());
   } catch (const dd::IoError& e) {
-    throw RunError(std::string("run ") + row.run_id + " failed, and its marker cannot be written: " + e.what());
+    throw dd::IoError(std::string("run ") + row.run_id + " failed, and its marker cannot be written: " + e.what());
   }
   return exited && code == 2 ? RowOutcome::config_error : RowOutcome::failed;
 }

@@ -29,12 +29,13 @@ std::string default_solver_path();
 
 /// Runs one manifest row now (deletes a stale .part first; writes DIR/runs/<id>.failed on failure). Returns
 /// skipped when another runner holds the row's lock (DIR/locks/<id>.lock) or its run file is already usable.
-/// SIGINT, SIGTERM or SIGHUP while it runs: the run is ended too (SIGTERM to its process group) and RunError thrown.
+/// SIGINT, SIGTERM or SIGHUP while it runs: the run is ended too (SIGTERM to its process group) and dd::Interrupted
+/// thrown.
 RowOutcome run_row(const Manifest& m, const ManifestRow& row, const RunOptions& o);
 /// Runs every row without a usable run file (run_file_usable: one that does not open counts as missing), `procs`
 /// at a time. Each run holds its row's lock (flock on DIR/locks/<id>.lock), so two runners on one sweep never run
 /// a row twice at once: a locked row is left to the other runner (SweepSummary::busy). Each child leads its own
-/// process group and dies with this process; a stop signal ends the runs in progress and throws RunError.
+/// process group and dies with this process; a stop signal ends the runs in progress and throws dd::Interrupted.
 SweepSummary run_sweep(const Manifest& m, const RunOptions& o);
 
 }  // namespace dd::calib

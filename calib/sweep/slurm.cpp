@@ -64,11 +64,7 @@ std::string emit_slurm(const Manifest& m, const SlurmOptions& o) {
   f << "# Task i runs manifest row i; a row whose run file exists is skipped (resubmitting is safe).\n"
     << "exec " << shell_quote(o.sweep_exe) << " run-one " << shell_quote(dir)
     << " --index \"$SLURM_ARRAY_TASK_ID\" --threads " << o.threads << " --solver " << shell_quote(o.solver) << "\n";
-  try {
-    dd::io::write_file_atomic(path, f.str());
-  } catch (const dd::IoError& e) {
-    throw RunError(e.what());
-  }
+  dd::io::write_file_atomic(path, f.str());
   fs::permissions(path, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
   return path;
 }

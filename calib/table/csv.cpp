@@ -69,12 +69,8 @@ std::vector<std::vector<std::string>> parse(const std::string& text) {
 }  // namespace
 
 CsvTable read_csv(const std::string& path) {
-  std::string text;
-  try {
-    text = dd::io::read_input_file(path, std::uint64_t{1} << 28, "CSV file");  // not /dev/zero, not a folder
-  } catch (const std::exception& e) {
-    throw InputError(path, std::string("cannot open CSV file: ") + e.what());
-  }
+  // Not /dev/zero, not a folder: dd::ConfigError; missing or unreadable: dd::IoError, each naming the file.
+  const std::string text = dd::io::read_input_file(path, std::uint64_t{1} << 28, "CSV file");
   auto records = parse(text);
   if (records.empty()) throw InputError(path, "empty CSV file (no header)");
   CsvTable t;
@@ -107,12 +103,8 @@ std::string csv_text(const CsvTable& table) {
 }
 
 void write_csv(const std::string& path, const CsvTable& table, dd::io::OutputSet* outputs) {
-  try {
-    if (outputs) outputs->add(path, csv_text(table), path + ".tmp");
-    else dd::io::write_file_atomic(path, csv_text(table), ".tmp");
-  } catch (const dd::IoError& e) {
-    throw RunError(e.what());
-  }
+  if (outputs) outputs->add(path, csv_text(table), path + ".tmp");
+  else dd::io::write_file_atomic(path, csv_text(table), ".tmp");
 }
 
 }  // namespace dd::calib

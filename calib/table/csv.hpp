@@ -21,7 +21,7 @@ struct CsvTable {
 /// Reads a CSV file; throws InputError (with the line number) on a ragged row or an unreadable file.
 CsvTable read_csv(const std::string& path);
 /// Writes `table` to `path` atomically (path.tmp, every write checked, then rename); with `outputs`, only stages
-/// it there. Throws RunError naming the file (and leaves neither file) on failure.
+/// it there. Throws dd::IoError naming the file (and leaves neither file) on failure.
 void write_csv(const std::string& path, const CsvTable& table, dd::io::OutputSet* outputs = nullptr);
 /// The CSV text of `table`.
 std::string csv_text(const CsvTable& table);

@@ -110,7 +110,8 @@ void write_results_h5(const std::string& path, const std::vector<RunRecord>& row
     if (outputs) outputs->add(path, image);
     else dd::io::write_file_atomic(path, image);
   } catch (const dd::IoError& e) {
-    throw RunError(path + ": " + e.what());
+    const std::string what = e.what();
+    throw dd::IoError(what.rfind(path, 0) == 0 ? what : path + ": " + what);
   }
 }
 

@@ -15,7 +15,7 @@ class OutputSet;
 namespace dd::calib {
 
 /// Writes `path` (built in memory, written via path.part with every write checked, renamed when complete); with
-/// `outputs`, only stages it there. Throws RunError naming the file on failure.
+/// `outputs`, only stages it there. Throws dd::IoError naming the file on failure.
 void write_results_h5(const std::string& path, const std::vector<RunRecord>& rows,
                       dd::io::OutputSet* outputs = nullptr);
 

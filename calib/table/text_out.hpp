@@ -35,24 +35,14 @@ inline std::string json_quote(const std::string& s) {
 }
 
 /// Writes `text` to path.part (every write, the fsync and the close checked) and renames it to `path`; with
-/// `outputs`, only stages it there (published when the caller commits the set). Throws RunError naming the file;
-/// a failed write leaves neither `path` nor the .part file.
+/// `outputs`, only stages it there (published when the caller commits the set). Throws dd::IoError naming the
+/// file; a failed write leaves neither `path` nor the .part file.
 inline void write_text_atomic(const std::string& path, const std::string& text, dd::io::OutputSet* outputs = nullptr) {
-  try {
-    if (outputs) outputs->add(path, text);
-    else dd::io::write_file_atomic(path, text);
-  } catch (const dd::IoError& e) {
-    throw RunError(e.what());
-  }
+  if (outputs) outputs->add(path, text);
+  else dd::io::write_file_atomic(path, text);
 }
 
-/// Publishes a command's staged outputs together (dd::io::OutputSet::commit); RunError on failure.
-inline void commit_outputs(dd::io::OutputSet& outputs) {
-  try {
-    outputs.commit();
-  } catch (const dd::IoError& e) {
-    throw RunError(e.what());
-  }
-}
+/// Publishes a command's staged outputs together (dd::io::OutputSet::commit); dd::IoError on failure.
+inline void commit_outputs(dd::io::OutputSet& outputs) { outputs.commit(); }
 
 }  // namespace dd::calib

@@ -95,7 +95,7 @@ int dem_iso(const std::string& args, const std::string& log, long long limit = -
 
 }  // namespace
 
-TEST_CASE("sweep writers on a full disk: RunError and neither the file nor its temporary", "[reliability][full_disk]") {
+TEST_CASE("sweep writers on a full disk: IoError and neither the file nor its temporary", "[reliability][full_disk]") {
   const fs::path d = fresh("writers");
   CsvTable t;
   t.header = {"a", "b"};
@@ -103,9 +103,9 @@ TEST_CASE("sweep writers on a full disk: RunError and neither the file nor its t
   const Design des = read_design(design(d));
   {
     dd::test::FileSizeLimit full(100);
-    CHECK_THROWS_AS(write_csv((d / "t.csv").string(), t), RunError);
+    CHECK_THROWS_AS(write_csv((d / "t.csv").string(), t), dd::IoError);
     // plan: manifest.csv and design.toml together (a 0-byte manifest used to be left).
-    CHECK_THROWS_AS(plan(des, (d / "s").string()), RunError);
+    CHECK_THROWS_AS(plan(des, (d / "s").string()), dd::IoError);
   }
   CHECK_FALSE(fs::exists(d / "t.csv"));
   CHECK_FALSE(fs::exists(d / "t.csv.tmp"));
@@ -122,7 +122,7 @@ TEST_CASE("collect on a full disk writes neither results.csv nor results.h5", "[
   REQUIRE(run_sweep(m, fake()).ok == 4);
   {
     dd::test::FileSizeLimit full(1500);  // the CSV (about 1 kB) fits, the HDF5 table does not
-    CHECK_THROWS_AS(collect_to_csv(m), RunError);
+    CHECK_THROWS_AS(collect_to_csv(m), dd::IoError);
   }
   CHECK_FALSE(fs::exists(d / "s" / "results.csv"));
   CHECK_FALSE(fs::exists(d / "s" / "results.h5"));
@@ -221,7 +221,7 @@ TEST_CASE("dem-sweep run stopped by SIGTERM ends its dem-run children", "[reliab
   int st = 0;
   waitpid(sweep, &st, 0);
   CHECK(WIFEXITED(st));
-  CHECK(WEXITSTATUS(st) == 1);
+  CHECK(WEXITSTATUS(st) == dd::kExitInterrupted);
   CHECK(slurp((d / "sweep.log").string()).find("stopped by signal 15") != std::string::npos);
   std::ifstream in(pids);
   for (pid_t child; in >> child;) CHECK(kill(child, 0) != 0);  // gone (reaped by the runner), not orphaned
@@ -295,8 +295,9 @@ TEST_CASE("dem-iso: an infinite mass loss is refused, a constant observable plot
   CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 60.0);
   CHECK(fs::exists(d / "flat" / "report.md"));
   CHECK(fs::exists(d / "flat" / "ced0_mass_loss_kg_w50mm.png"));
-  // On a full disk: exit 1 and no report without its plots (nor plots without the report).
-  CHECK(dem_iso(kResults + " " + kMeasurements + " --out " + (d / "full").string(), (d / "full.log").string(), 20000) == 1);
+  // On a full disk: exit 4 and no report without its plots (nor plots without the report).
+  CHECK(dem_iso(kResults + " " + kMeasurements + " --out " + (d / "full").string(), (d / "full.log").string(), 20000) ==
+        dd::kExitIoError);
   CHECK(dd::test::files_under((d / "full").string()).empty());
 }
 
