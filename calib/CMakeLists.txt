@@ -9,6 +9,7 @@ endif()
 # of dem-run, response surfaces and bands, plots and reports, the discrepancy loop.
 add_library(dd_calib STATIC
   table/csv.cpp table/results_table.cpp table/results_h5.cpp table/measurements.cpp table/angles_bridge.cpp
+  table/toml_file.cpp
   sweep/sampling.cpp sweep/design.cpp sweep/manifest.cpp sweep/runner.cpp sweep/collect.cpp sweep/slurm.cpp
   sweep/ced_bounds.cpp sweep/bounds_sweep.cpp
   surface/surface.cpp surface/raster.cpp surface/contour.cpp surface/iso.cpp

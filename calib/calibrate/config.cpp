@@ -9,6 +9,7 @@
 
 #include "calib/errors.hpp"
 #include "calib/sweep/design.hpp"
+#include "calib/table/toml_file.hpp"
 
 namespace dd::calib {
 
@@ -333,12 +334,7 @@ void check_against_measurements(const Reader& r, CalibrationConfig& c, const Mea
 
 CalibrationConfig read_calibration(const std::string& path, const std::string& measurements_override) {
   Reader r{fs::absolute(path).lexically_normal().string()};
-  toml::table root;
-  try {
-    root = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    throw InputError(r.file, "line " + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
-  }
+  const toml::table root = read_toml_file(r.file, "calibration file");
   r.check_keys(root, {"base_case", "measurements", "seed", "fixed", "parameter", "tie", "observables", "waves",
                       "replicates", "implausibility", "stop", "emulator", "sampling", "confirm", "angles", "report",
                       "check", "truth"}, "");

@@ -9,8 +9,7 @@
 #include "calib/diagnose/diagnose.hpp"
 #include "calib/errors.hpp"
 #include "calib/sweep/design.hpp"
-#include "solver/core/errors.hpp"
-#include "solver/io/safe_file.hpp"
+#include "calib/table/toml_file.hpp"
 
 namespace dd::calib {
 
@@ -90,17 +89,7 @@ std::map<std::string, std::string> key_values(const toml::node* n, const std::st
 }  // namespace
 
 DiagnoseConfig read_diagnose_config(const std::string& path) {
-  toml::table root;
-  try {
-    // A regular file of at most 16 MiB (not /dev/zero, not a folder).
-    root = toml::parse(dd::io::read_input_file(path, std::uint64_t{1} << 24, "TOML file"), path);
-  } catch (const dd::IoError& e) {
-    throw InputError("", e.what());
-  } catch (const dd::ConfigError& e) {
-    throw InputError("", e.what());
-  } catch (const toml::parse_error& e) {
-    throw InputError(path, "line " + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
-  }
+  const toml::table root = read_toml_file(path, "diagnosis file");
   check_keys(root, {"base_case", "seeds", "decision", "noise_floor", "angles", "delta", "candidate", "synth"}, path,
              "");
   DiagnoseConfig c;

@@ -9,8 +9,7 @@
 
 #include "calib/errors.hpp"
 #include "calib/sweep/sampling.hpp"
-#include "solver/core/errors.hpp"
-#include "solver/io/safe_file.hpp"
+#include "calib/table/toml_file.hpp"
 
 namespace dd::calib {
 
@@ -73,17 +72,7 @@ Axis parse_axis(const toml::table& t, const std::string& file, const std::string
 }  // namespace
 
 Design read_design(const std::string& path) {
-  toml::table root;
-  try {
-    // A regular file of at most 16 MiB (not /dev/zero, not a folder).
-    root = toml::parse(dd::io::read_input_file(path, std::uint64_t{1} << 24, "TOML file"), path);
-  } catch (const dd::IoError& e) {
-    throw InputError("", e.what());
-  } catch (const dd::ConfigError& e) {
-    throw InputError("", e.what());
-  } catch (const toml::parse_error& e) {
-    throw InputError(path, "line " + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
-  }
+  const toml::table root = read_toml_file(path, "design file");
   Design d;
   d.source = path;
   const auto base = root["base_case"].value<std::string>();

@@ -6,7 +6,7 @@
 #include <cstdint>
 
 #include "calib/errors.hpp"
-#include "solver/io/safe_file.hpp"
+#include "calib/table/toml_file.hpp"
 
 namespace dd::calib {
 
@@ -87,18 +87,7 @@ Target parse_target(const toml::table& t, Observable o, double rel_tol, std::opt
 }  // namespace
 
 Measurements read_measurements(const std::string& path, std::optional<double> rel_tol_override) {
-  toml::table root;
-  std::string text;
-  try {
-    text = dd::io::read_input_file(path, std::uint64_t{1} << 24, "measurement file");  // not /dev/zero, not 1 GB
-  } catch (const std::exception& e) {
-    throw InputError("", e.what());
-  }
-  try {
-    root = toml::parse(text, path);
-  } catch (const toml::parse_error& e) {
-    throw InputError(path, "line " + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
-  }
+  const toml::table root = read_toml_file(path, "measurement file");
   Measurements m;
   m.source = path;
   const toml::table* band = root.get_as<toml::table>("band");
