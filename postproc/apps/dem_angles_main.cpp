@@ -75,7 +75,7 @@ void stage(dd::io::OutputSet& outputs, const std::string& path, const std::strin
 }
 
 struct Common {
-  std::string case_path, calib_path, snapshot, fit_range = "0.2,0.8", frame_offset;
+  std::string case_path, calib_path, snapshot, fit_range = "0.2,0.8", frame_offset, depth_region = "all";
   double opening_mm = 0;
 };
 
@@ -97,6 +97,13 @@ int main(int argc, char** argv) {
                  "in the dump's frame of our origin (slot centre, mid-depth, top of the upper floor); default 0,0,0");
   app.add_option("--snapshot", co.snapshot, "run file: snapshot name or label (default /snapshots@final); dump: timestep");
   app.add_option("--fit-range", co.fit_range, "fitted part of the heap/crater height, fractions LO,HI")->capture_default_str();
+  app.add_option("--depth-region", co.depth_region,
+                 "particles: all | front (the layer at the Perspex, as the camera sees it) | bulk (away from both "
+                 "walls)")->capture_default_str();
+  app.add_option("--front-depth", mo.bands.front_depth_diameters,
+                 "front region: depth from the front wall, particle diameters")->capture_default_str();
+  app.add_option("--wall-gap", mo.bands.wall_gap_diameters,
+                 "bulk region: distance kept from the front and back walls, particle diameters")->capture_default_str();
   app.add_option("--opening-mm", co.opening_mm, "slot width in mm (photos; default from the file name '<N>mm', "
                  "the calibration's [apparatus] or the case)");
   app.add_option("--mode", mode, "drawdown | drum | roi")->capture_default_str()->check(CLI::IsMember({"drawdown", "drum", "roi"}));
@@ -151,6 +158,8 @@ int main(int argc, char** argv) {
     mo.photo.fit.range_lo = lo;
     mo.photo.fit.range_hi = hi;
     mo.photo.fit.validate();
+    mo.bands.depth_region = pp::parse_depth_region(co.depth_region, "--depth-region");
+    mo.bands.validate();
     if (!co.frame_offset.empty()) mo.frame_offset_m = parse_frame_offset(co.frame_offset);
     mo.case_path = co.case_path;
     mo.calib_path = co.calib_path;

@@ -100,6 +100,8 @@ case_dem_angles() {
   expect 0 "" "synthetic heap" -- synth-heap --out heap.h5
   printf 'not a dump\n' > bad.dump
   expect 2 "fit range = 0.9,0.1" "bad option value" -- heap.h5 --fit-range 0.9,0.1
+  expect 2 'depth region "middle" is not one of' "bad depth region" -- heap.h5 --depth-region middle
+  expect 0 "" "bulk depth region" -- heap.h5 --depth-region bulk --csv bulk.csv
   expect 2 "bad.dump: unknown input" "unreadable content" -- bad.dump
   expect 4 "missing.h5: no such file" "missing input" -- missing.h5
   expect 4 "plain/a.csv: cannot create" "unwritable output" -- heap.h5 --csv plain/a.csv
