@@ -9,9 +9,13 @@
 namespace dd {
 
 enum class RollingModel { kNone, kCdt, kEpsd, kEpsd2 };
-enum class CohesionModel { kNone, kSjkr, kSjkr2, kLuding };
-/// Capillary liquid bridges between particles (candidate extension; contact/cohesion_capillary.hpp).
-enum class CapillaryModel { kNone, kWillett };
+/// A cohesion model, by its position in the registry contact::CohesionModels (contact/cohesion_registry.hpp).
+/// The named values are shorthands for the built-in models (the registry checks them); a model added to the
+/// registry needs none: its value is contact::model_id<Model>(contact::CohesionModels{}).
+enum class CohesionModel : int { kNone, kSjkr, kSjkr2, kLuding };
+/// Capillary liquid bridges between particles (candidate extension; contact/cohesion_capillary.hpp), by position
+/// in contact::BridgeModels, as CohesionModel.
+enum class CapillaryModel : int { kNone, kWillett };
 /// What the EPSD/EPSD2 rolling spring stores between steps (docs/liggghts.md, "Energy").
 enum class RollingHistory {
   kRotation = 0,         ///< the accumulated relative rotation; torque = current k_r x rotation

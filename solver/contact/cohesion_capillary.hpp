@@ -87,7 +87,6 @@ inline double capillary_pair_force(const CapillaryConstants& c, unsigned char& b
 
 /// No bridges: the base model.
 struct NoBridge {
-  static constexpr CapillaryModel kId = CapillaryModel::kNone;
   static constexpr const char* kName = "none";
   static constexpr Reach kReach = Reach::kContact;
   static constexpr bool kState = false;
@@ -98,7 +97,6 @@ struct NoBridge {
 /// Willett bridges with Lian's rupture distance (the functions above); the state is the bridge flag (1 from the
 /// first touch until rupture). A model of this kind adds its force along the normal after the contact law.
 struct WillettBridge {
-  static constexpr CapillaryModel kId = CapillaryModel::kWillett;
   static constexpr const char* kName = "willett";
   static constexpr Reach kReach = Reach::kBeyondContact;
   static constexpr bool kState = true;

@@ -44,7 +44,6 @@ inline double luding_cycle_dissipation(double k1, double k2, double kc, double d
 }
 
 struct LudingCohesion {
-  static constexpr CohesionModel kId = CohesionModel::kLuding;
   static constexpr const char* kName = "luding";
   static constexpr Reach kReach = Reach::kContact;
   static constexpr bool kState = true;  ///< delta_max, m

@@ -4,7 +4,7 @@
 /// no model is looked up per contact. Two kinds, each with its own registry and case key:
 ///
 /// Contact cohesion (contact.cohesion_model; part of the normal force, so of the Coulomb and rolling limits):
-///   kId, kName      its CohesionModel value and case-file name
+///   kName           its case-file name (its CohesionModel value is its position in the registry)
 ///   kReach          Reach::kContact (the pair loop evaluates it only while the spheres overlap)
 ///   kState          whether it keeps one double per particle pair (NeighborList::state; 0 for a new contact,
 ///                   reset to 0 at separation, carried over rebuilds and saved in checkpoints)
@@ -34,7 +34,6 @@ struct NormalTerms {
 
 /// Hertz alone.
 struct NoCohesion {
-  static constexpr CohesionModel kId = CohesionModel::kNone;
   static constexpr const char* kName = "none";
   static constexpr Reach kReach = Reach::kContact;
   static constexpr bool kState = false;

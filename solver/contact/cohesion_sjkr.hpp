@@ -26,7 +26,6 @@ DD_INLINE double sjkr_force(double ced_j_m3, double area_m2) { return ced_j_m3 *
 
 /// SJKR: F_coh = CED A with the lens area A of the two spheres (AED and the cut circle at walls).
 struct SjkrCohesion {
-  static constexpr CohesionModel kId = CohesionModel::kSjkr;
   static constexpr const char* kName = "sjkr";
   static constexpr Reach kReach = Reach::kContact;
   static constexpr bool kState = false;
@@ -44,7 +43,6 @@ struct SjkrCohesion {
 
 /// SJKR2: the area 2 pi delta (2 R*) (LIGGGHTS sjkr2).
 struct Sjkr2Cohesion {
-  static constexpr CohesionModel kId = CohesionModel::kSjkr2;
   static constexpr const char* kName = "sjkr2";
   static constexpr Reach kReach = Reach::kContact;
   static constexpr bool kState = false;

@@ -145,15 +145,14 @@ struct KernelTableOf {
     if constexpr (Coh::kBatch) return pick<Roll, Coh, Wall, Torque>(isa);
     else return nullptr;
   }
-  /// The model's position in the registry.
+  /// The model's position in the registry (kModels if outside it).
   static std::size_t index(CohesionModel c) {
-    std::size_t i = 0, found = kModels;
-    ((M::kId == c ? (found = i, ++i) : ++i), ...);
-    return found;
+    const auto i = static_cast<std::size_t>(c);
+    return i < kModels ? i : kModels;
   }
 };
 template <class... M>
-KernelTableOf<M...> kernel_table(BatchIsa isa, ModelList<M...>) {
+KernelTableOf<M...> kernel_table(BatchIsa isa, ModelList<CohesionModel, M...>) {
   return KernelTableOf<M...>(isa);
 }
 using KernelTable = decltype(kernel_table(BatchIsa::kSse2, CohesionModels{}));

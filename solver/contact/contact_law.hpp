@@ -159,9 +159,8 @@ DD_INLINE ContactResult evaluate_contact_model(const PairConstants& pc, const Co
 template <CohesionModel C>
 struct CohesionOf {
   template <class... M>
-  static auto pick(ModelList<M...>) {
-    return std::tuple_element_t<0, decltype(std::tuple_cat(
-                                       std::conditional_t<M::kId == C, std::tuple<M>, std::tuple<>>{}...))>{};
+  static auto pick(ModelList<CohesionModel, M...>) {
+    return std::tuple_element_t<static_cast<std::size_t>(C), std::tuple<M...>>{};
   }
   using type = decltype(pick(CohesionModels{}));
 };

@@ -385,7 +385,7 @@ void Simulation::TimeStep<R, Coh, Bridge>::pair_forces_batch(int tid, const Pair
   std::int64_t bk[contact::kBatch];
   std::size_t count = 0;
   auto flush = [&]() {
-    contact::evaluate_contact_batch(R, Coh::kId, pc, B, count, dt, reduce);
+    contact::evaluate_contact_batch(R, contact::model_id<Coh>(contact::CohesionModels{}), pc, B, count, dt, reduce);
     for (std::size_t c = 0; c < count; ++c) {
       const auto i = static_cast<std::size_t>(bi[c]), j = static_cast<std::size_t>(bj[c]);
       ContactHistory& h = sim.nlist_.history[static_cast<std::size_t>(bk[c])];
@@ -595,7 +595,8 @@ void Simulation::TimeStep<R, Coh, Bridge>::wall_forces_batch(int tid, std::size_
   std::size_t count = 0, kicked = lo;
   std::vector<Vec3>& wall_f = sim.thread_wall_f_[t_id];
   auto flush = [&]() {
-    contact::evaluate_contact_batch(R, WallCoh::kId, pc, B, count, dt, reduce, true);
+    contact::evaluate_contact_batch(R, contact::model_id<WallCoh>(contact::CohesionModels{}), pc, B, count, dt, reduce,
+                                  true);
     for (std::size_t c = 0; c < count; ++c) {
       const auto i = static_cast<std::size_t>(bi[c]);
       bh[c]->shear = Vec3(B.sx[c], B.sy[c], B.sz[c]);

@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <string>
+#include <type_traits>
 
 #include "solver/case/case_file.hpp"
 #include "solver/contact/cohesion_registry.hpp"
@@ -37,7 +38,7 @@ TEST_CASE("a model value without a registry entry stops the simulation setup", "
   auto setup = test::free_space(m, 1e-6, 0.1);
   Particles p;
   p.add(0, Vec3::Zero(), 0.002, 2500);
-  setup.cohesion = static_cast<CohesionModel>(99);  // as a new enum value would be without its registry line
+  setup.cohesion = static_cast<CohesionModel>(99);  // a value outside the registry
   CHECK_THROWS_AS(Simulation(setup, p), ConfigError);
   CHECK_THROWS_WITH(Simulation(setup, p), Catch::Contains("contact.cohesion_model") && Catch::Contains("\"none\""));
   setup.cohesion = CohesionModel::kSjkr;
@@ -45,4 +46,28 @@ TEST_CASE("a model value without a registry entry stops the simulation setup", "
   CHECK_THROWS_WITH(Simulation(setup, p), Catch::Contains("contact.capillary_model") && Catch::Contains("\"willett\""));
   setup.capillary.model = CapillaryModel::kNone;
   CHECK_NOTHROW(Simulation(setup, p));
+}
+
+namespace {
+/// For every model M of `list`: its value is its position, the name parses to it, and visit_model reaches M.
+template <class Id, class... M>
+void check_positions(const char* key, contact::ModelList<Id, M...> list) {
+  int position = 0;
+  auto one = [&](auto model) {
+    using Model = decltype(model);
+    const Id id = contact::model_id<Model>(list);
+    CHECK(static_cast<int>(id) == position);
+    CHECK(contact::parse_model<Id>(key, Model::kName, list) == id);
+    bool visited = false;
+    contact::visit_model(key, id, [&](auto m) { visited = std::is_same_v<decltype(m), Model>; }, list);
+    CHECK(visited);
+    ++position;
+  };
+  (one(M{}), ...);
+}
+}  // namespace
+
+TEST_CASE("a registry model's value is its position: a model needs its entry and nothing else", "[contact][registry]") {
+  check_positions("contact.cohesion_model", contact::CohesionModels{});
+  check_positions("contact.capillary_model", contact::BridgeModels{});
 }
