@@ -158,18 +158,21 @@ DrawdownProfiles profiles_from_particles(const Particles& p, const ApparatusGeom
   double uy0, uy1, ly0, ly1;  // the depth each box's profiles read
   depth_range(opt, hd, d, p.source, uy0, uy1);
   depth_range(opt, ld, d, p.source, ly0, ly1);
+  // The bulk keeps away from the side walls too: adhesion holds a layer on them as well, which a crater fit
+  // would otherwise follow up the wall.
+  const double side_gap = opt.depth_region == DepthRegion::bulk ? opt.wall_gap_diameters * d : 0.0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (iso[i]) continue;
     const Eigen::Vector3d& x = p.position_m[i];
     const double r = p.radius_m[i];
     const ApparatusRegion where = apparatus_region(g, x);
     if (where == ApparatusRegion::upper_box) {
-      if (x.y() < uy0 || x.y() > uy1) continue;
+      if (x.y() < uy0 || x.y() > uy1 || std::abs(x.x()) > hw - side_gap) continue;
       tops.push_back({x.x(), x.y(), x.z() + r});
       if (x.x() < 0.0) left.push_back({x.z(), x.y(), x.x() + r});
       else right.push_back({x.z(), x.y(), -(x.x() - r)});
     } else if (where == ApparatusRegion::lower_box) {
-      if (x.y() < ly0 || x.y() > ly1) continue;
+      if (x.y() < ly0 || x.y() > ly1 || std::abs(x.x()) > lw - side_gap) continue;
       heap.push_back({x.x(), x.y(), x.z() + r});
     }
   }

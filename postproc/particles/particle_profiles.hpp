@@ -13,8 +13,8 @@ namespace dd::postproc {
 /// - all: every slice from the front to the back wall;
 /// - front: only particles within `front_depth_diameters` of the front (Perspex) wall, as the camera sees the
 ///   crater and heap through it;
-/// - bulk: only particles farther than `wall_gap_diameters` from the front and back walls, leaving out the layer
-///   that wall adhesion can hold on them.
+/// - bulk: only particles farther than `wall_gap_diameters` from the front, back and side walls, leaving out the
+///   layer that wall adhesion can hold on them.
 enum class DepthRegion { all, front, bulk };
 
 struct BandOptions {
@@ -23,7 +23,7 @@ struct BandOptions {
   double slice_thickness_diameters = 4.0; ///< depth (y) slice thickness; per-slice tops are averaged over slices
   DepthRegion depth_region = DepthRegion::all;
   double front_depth_diameters = 1.0;     ///< front: centres within this of the front wall, particle diameters
-  double wall_gap_diameters = 2.0;        ///< bulk: centres farther than this from both walls, particle diameters
+  double wall_gap_diameters = 2.0;        ///< bulk: centres farther than this from every wall, particle diameters
   void validate() const;                  ///< throws InputError naming the bad value
 };
 
