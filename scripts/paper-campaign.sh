@@ -23,7 +23,7 @@ verb=${1:-status}
 PLAN=${2:-$ROOT/scripts/paper-campaign.plan}
 PIDFILE=$CAMPAIGN_DIR/campaign.pid
 LOG=$CAMPAIGN_DIR/campaign.log
-HEADER="name,case,overrides,seed,threads,commit,status,stop_reason,flow_state,mass_initial_kg,mass_loss_kg,shear_deg,aor_deg,flow_time_s,steps,particles,wall_s,finished_utc"
+HEADER="name,case,overrides,seed,threads,commit,status,stop_reason,flow_state,mass_initial_kg,mass_loss_kg,shear_deg,aor_deg,flow_time_s,steps,particles,wall_s,finished_utc,shear_front_deg,shear_bulk_deg"
 
 [ -f "$PLAN" ] || { echo "plan file not found: $PLAN" >&2; exit 2; }
 mkdir -p "$CAMPAIGN_DIR"
@@ -33,9 +33,21 @@ is_done() { [ -f "$RESULTS" ] && cut -d, -f1 "$RESULTS" | grep -qx "$1"; }
 
 running() { [ -f "$PIDFILE" ] && kill -0 "$(cat "$PIDFILE")" 2> /dev/null; }
 
+# The shear angle of one depth region (docs/angles.md "Depth regions"): the mean of the two walls, or empty.
+region_shear() {  # run-file region
+  local out="$CAMPAIGN_DIR/$(basename "$1" .h5).angles_$2.csv"
+  "$BUILD/dem-angles" "$1" --depth-region "$2" --csv "$out" > /dev/null 2>> "$LOG" || true
+  /usr/bin/python3 -c 'import csv, sys
+try: print(next(csv.DictReader(open(sys.argv[1])))["shear_deg_mean"])
+except (OSError, StopIteration, KeyError): print("")' "${out%.csv}_by_opening.csv"
+}
+
 record() {  # name case overrides run-file wall-seconds -> one row appended to RESULTS, then committed
   local name=$1 case=$2 ov=$3 h5=$4 wall=$5 angles="$CAMPAIGN_DIR/$1.angles.csv"
   "$BUILD/dem-angles" "$h5" --csv "$angles" > /dev/null 2>> "$LOG" || true
+  local shear_front shear_bulk
+  shear_front=$(region_shear "$h5" front)
+  shear_bulk=$(region_shear "$h5" bulk)
   local row
   row=$(/usr/bin/python3 - "$h5" "${angles%.csv}_by_opening.csv" <<'EOF'
 import csv, sys, h5py
@@ -57,7 +69,10 @@ EOF
 )
   IFS=, read -r seed threads status stop flow mi ml shear aor ft steps n <<< "$row"
   [ -f "$RESULTS" ] || echo "$HEADER" > "$RESULTS"
-  echo "$name,$(basename "$case"),${ov// /;},$seed,$threads,$(git -C "$ROOT" rev-parse --short HEAD),$status,$stop,$flow,$mi,$ml,$shear,$aor,$ft,$steps,$n,$wall,$(date -u +%FT%TZ)" >> "$RESULTS"
+  if [ "$(head -n 1 "$RESULTS")" != "$HEADER" ]; then  # a table without the depth-region columns: pad its rows
+    sed -i -e "1s/.*/$HEADER/" -e '2,$s/$/,,/' "$RESULTS"
+  fi
+  echo "$name,$(basename "$case"),${ov// /;},$seed,$threads,$(git -C "$ROOT" rev-parse --short HEAD),$status,$stop,$flow,$mi,$ml,$shear,$aor,$ft,$steps,$n,$wall,$(date -u +%FT%TZ),$shear_front,$shear_bulk" >> "$RESULTS"
   if [ "$COMMIT_RESULTS" = 1 ]; then
     git -C "$ROOT" add "$RESULTS" &&
       git -C "$ROOT" commit -q -m "data/paper: campaign run $name finished (paper-campaign.sh)" -- "$RESULTS" ||
