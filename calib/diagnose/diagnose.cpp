@@ -328,7 +328,6 @@ class Loop {
                            const RunLookup& with_candidate, const PairedLookup& paired_base,
                            std::vector<std::vector<double>>& per_level) const;
   Predict extended_prediction(const Candidate& cand, const std::vector<double>& centre, DeltaCurve curve) const;
-  bool surrogate_gain(const CandidateResult& c) const;
   void confirm();
   void choose_best();
   void decide();
@@ -907,46 +906,59 @@ void Loop::confirm() {
   d_.confirm_own_scatter = cfg_.confirm_own_scatter;
 }
 
-bool Loop::surrogate_gain(const CandidateResult& c) const {
-  const double e0 = d_.base_heldout_error;
-  return c.penalised_error <= (1 - cfg_.min_rel_gain_surrogate) * e0 && e0 - c.penalised_error >= cfg_.min_abs_gain_surrogate;
-}
-
-/// The candidate the decision tests: among the confirmed ones whose surrogate shows the cut, the lowest confirmed
-/// error; the first-ranked when none does.
+/// 5b. The candidate the decision tests (candidate_to_test).
 void Loop::choose_best() {
-  int best = static_cast<int>(ranked_[0]);
-  for (size_t c : ranked_)
-    if (surrogate_gain(d_.candidates[c]) &&
-        (!surrogate_gain(d_.candidates[static_cast<size_t>(best)]) ||
-         d_.candidates[c].confirmed_error < d_.candidates[static_cast<size_t>(best)].confirmed_error))
-      best = static_cast<int>(c);
-  d_.best_candidate = best;
+  d_.best_candidate = static_cast<int>(candidate_to_test(d_.candidates, ranked_, d_.base_heldout_error, cfg_));
   d_.confirmed_candidates = static_cast<int>(ranked_.size());
 }
 
-/// 6. Decision: a cause is named when the base misfits beyond the noise and the best candidate's cut shows in the
-/// surrogate and in the confirmation runs.
+/// 6. Decision.
 void Loop::decide() {
-  const CandidateResult& b = d_.candidates[static_cast<size_t>(d_.best_candidate)];
-  const double e0 = d_.base_heldout_error;
-  const double e0c = d_.base_confirmed_error;
-  const bool misfit = e0c >= cfg_.min_base_error;
-  const bool sur_gain = surrogate_gain(b);
-  const bool conf_gain = b.confirmed_error <= (1 - cfg_.min_rel_gain) * e0c && e0c - b.confirmed_error >= cfg_.min_abs_gain;
+  const Verdict v = decide_cause(d_.candidates[static_cast<size_t>(d_.best_candidate)], d_.base_heldout_error,
+                                 d_.base_confirmed_error, cfg_);
+  d_.named_cause = v.named_cause;
+  if (v.named_cause != "none") d_.gain_pct = v.gain_pct;
+  d_.verdict = v.text;
+}
+
+}  // namespace
+
+Diagnosis diagnose(const DiagnoseInputs& in) { return Loop(in).run(); }
+
+bool surrogate_cut(const CandidateResult& c, double base_surrogate, const DiagnoseConfig& cfg) {
+  return c.penalised_error <= (1 - cfg.min_rel_gain_surrogate) * base_surrogate &&
+         base_surrogate - c.penalised_error >= cfg.min_abs_gain_surrogate;
+}
+
+size_t candidate_to_test(const std::vector<CandidateResult>& candidates, const std::vector<size_t>& confirmed,
+                         double base_surrogate, const DiagnoseConfig& cfg) {
+  size_t best = confirmed.at(0);
+  for (size_t c : confirmed)
+    if (surrogate_cut(candidates[c], base_surrogate, cfg) &&
+        (!surrogate_cut(candidates[best], base_surrogate, cfg) ||
+         candidates[c].confirmed_error < candidates[best].confirmed_error))
+      best = c;
+  return best;
+}
+
+Verdict decide_cause(const CandidateResult& b, double e0, double e0c, const DiagnoseConfig& cfg) {
+  const bool misfit = e0c >= cfg.min_base_error;
+  const bool sur_gain = surrogate_cut(b, e0, cfg);
+  const bool conf_gain = b.confirmed_error <= (1 - cfg.min_rel_gain) * e0c && e0c - b.confirmed_error >= cfg.min_abs_gain;
+  Verdict v;
   char buf[600];
   if (misfit && sur_gain && conf_gain) {
-    d_.named_cause = b.candidate.name;
-    d_.gain_pct = 100 * (e0c - b.confirmed_error) / e0c;
+    v.named_cause = b.candidate.name;
+    v.gain_pct = 100 * (e0c - b.confirmed_error) / e0c;
     std::snprintf(buf, sizeof buf,
                   "%s: held-out error %.2f -> %.2f noise units (surrogate, penalised), %.2f -> %.2f in confirmation "
                   "runs: a cut of %.0f %%, beyond the noise (thresholds: base >= %.2f, cut >= %.0f %% and >= %.2f units "
                   "confirmed, >= %.0f %% and >= %.2f units in the surrogate).",
-                  b.candidate.name.c_str(), e0, b.penalised_error, e0c, b.confirmed_error, d_.gain_pct,
-                  cfg_.min_base_error, 100 * cfg_.min_rel_gain, cfg_.min_abs_gain, 100 * cfg_.min_rel_gain_surrogate,
-                  cfg_.min_abs_gain_surrogate);
+                  b.candidate.name.c_str(), e0, b.penalised_error, e0c, b.confirmed_error, v.gain_pct,
+                  cfg.min_base_error, 100 * cfg.min_rel_gain, cfg.min_abs_gain, 100 * cfg.min_rel_gain_surrogate,
+                  cfg.min_abs_gain_surrogate);
   } else {
-    d_.named_cause = "none";
+    v.named_cause = "none";
     std::string why;
     if (!misfit) why = "the base model's held-out error is within the noise";
     else if (!sur_gain) why = "no candidate lowers the penalised held-out error enough";
@@ -956,14 +968,11 @@ void Loop::decide() {
                   "%.2f confirmed; thresholds: base >= %.2f, cut >= %.0f %% and >= %.2f units confirmed, >= %.0f "
                   "%% and >= %.2f units in the surrogate).",
                   why.c_str(), e0, e0c, b.candidate.name.c_str(), b.penalised_error, b.confirmed_error,
-                  cfg_.min_base_error, 100 * cfg_.min_rel_gain, cfg_.min_abs_gain, 100 * cfg_.min_rel_gain_surrogate,
-                  cfg_.min_abs_gain_surrogate);
+                  cfg.min_base_error, 100 * cfg.min_rel_gain, cfg.min_abs_gain, 100 * cfg.min_rel_gain_surrogate,
+                  cfg.min_abs_gain_surrogate);
   }
-  d_.verdict = buf;
+  v.text = buf;
+  return v;
 }
-
-}  // namespace
-
-Diagnosis diagnose(const DiagnoseInputs& in) { return Loop(in).run(); }
 
 }  // namespace dd::calib

@@ -168,6 +168,24 @@ void pool_angle_delta(const std::vector<Datum>& data, AngleDelta mode, const std
 /// dd::Interrupted (a stop signal) or RunError (runs).
 Diagnosis diagnose(const DiagnoseInputs& in);
 
+/// The decision rule (docs/diagnose.md "Method" 5 and 6), the last stages of diagnose(), on their own for tests.
+/// Whether candidate `c` cuts the base's surrogate held-out error `base_surrogate` enough: penalised error
+/// <= (1 - min_rel_gain_surrogate) x base and lower by at least min_abs_gain_surrogate.
+bool surrogate_cut(const CandidateResult& c, double base_surrogate, const DiagnoseConfig& cfg);
+/// The candidate the decision tests, among `confirmed` (indices into `candidates`, best-ranked first, not
+/// empty): of those whose surrogate shows the cut, the lowest confirmed error; the first-ranked when none does.
+size_t candidate_to_test(const std::vector<CandidateResult>& candidates, const std::vector<size_t>& confirmed,
+                         double base_surrogate, const DiagnoseConfig& cfg);
+struct Verdict {
+  std::string named_cause;  ///< the candidate's name, or "none"
+  double gain_pct = 0;      ///< the confirmed cut when named, %
+  std::string text;         ///< one sentence with the errors and the thresholds
+};
+/// A cause is named when the base's confirmed error is at least min_base_error, `best` shows the surrogate cut,
+/// and its confirmed error is <= (1 - min_rel_gain) x the base's and lower by at least min_abs_gain.
+Verdict decide_cause(const CandidateResult& best, double base_surrogate, double base_confirmed,
+                     const DiagnoseConfig& cfg);
+
 /// Synthetic "measured" data: the truth of the config's [synth] table plus, unless `null_model`, one candidate
 /// at a strength drawn from `seed` (both uniform), run at every opening of `openings_m` with each synth seed,
 /// plus measurement noise. Writes OUT/measured.toml (the pipeline's input) and OUT/truth.toml (hidden).

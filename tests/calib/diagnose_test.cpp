@@ -201,3 +201,58 @@ TEST_CASE("angle deltas pooled over the openings: mean and line in the slot widt
   CHECK(line[0] == Approx(1.0));
   CHECK(line[2] == Approx(3.0));
 }
+
+namespace {
+dd::calib::CandidateResult candidate(const char* name, double penalised, double confirmed) {
+  dd::calib::CandidateResult c;
+  c.candidate.name = name;
+  c.penalised_error = penalised;
+  c.confirmed_error = confirmed;
+  return c;
+}
+}  // namespace
+
+TEST_CASE("decision rule: a cause is named only when the base misfits and both cuts pass, thresholds inclusive",
+          "[diagnose]") {
+  using namespace dd::calib;
+  DiagnoseConfig cfg;  // base >= 1.5; cut >= 30 % and >= 1 unit, confirmed and in the surrogate
+  // Base 4 (surrogate) and 4 (confirmed); the candidate's 2 and 2 are cuts of 50 % and 2 units.
+  Verdict v = decide_cause(candidate("wall_adhesion", 2.0, 2.0), 4.0, 4.0, cfg);
+  CHECK(v.named_cause == "wall_adhesion");
+  CHECK(v.gain_pct == Approx(50.0));
+  CHECK_THAT(v.text, Catch::Contains("a cut of 50 %"));
+  // The base within the noise: nothing is named, whatever the candidate does.
+  v = decide_cause(candidate("wall_adhesion", 0.1, 0.1), 1.4, 1.4, cfg);
+  CHECK(v.named_cause == "none");
+  CHECK_THAT(v.text, Catch::Contains("within the noise"));
+  // The surrogate cut too small (2.9 of 4 is 27.5 %).
+  v = decide_cause(candidate("capillary_bridge", 2.9, 1.0), 4.0, 4.0, cfg);
+  CHECK(v.named_cause == "none");
+  CHECK_THAT(v.text, Catch::Contains("no candidate lowers"));
+  // The confirmation runs do not show it (3.5 of 4 confirmed).
+  v = decide_cause(candidate("capillary_bridge", 2.0, 3.5), 4.0, 4.0, cfg);
+  CHECK(v.named_cause == "none");
+  CHECK_THAT(v.text, Catch::Contains("not confirmed"));
+  // A relative cut without the absolute one: 1.5 -> 0.9 is 40 % but 0.6 units.
+  v = decide_cause(candidate("capillary_bridge", 0.9, 0.9), 1.5, 1.5, cfg);
+  CHECK(v.named_cause == "none");
+  // Exactly at every threshold: base 2.0, cuts of 1.0 unit = 50 % (abs binding), named.
+  v = decide_cause(candidate("rolling_cohesion", 1.0, 1.0), 2.0, 2.0, cfg);
+  CHECK(v.named_cause == "rolling_cohesion");
+  cfg.min_abs_gain = 1.01;  // and just above it: not named
+  CHECK(decide_cause(candidate("rolling_cohesion", 1.0, 1.0), 2.0, 2.0, cfg).named_cause == "none");
+}
+
+TEST_CASE("decision rule: the tested candidate is the lowest confirmed among those with a surrogate cut",
+          "[diagnose]") {
+  using namespace dd::calib;
+  DiagnoseConfig cfg;
+  const std::vector<CandidateResult> cands{candidate("a", 3.5, 1.0),   // no surrogate cut (base 4)
+                                           candidate("b", 2.0, 2.5),   // cut, confirmed 2.5
+                                           candidate("c", 2.5, 1.8)};  // cut, confirmed 1.8
+  CHECK(candidate_to_test(cands, {0, 1, 2}, 4.0, cfg) == 2);
+  CHECK(candidate_to_test(cands, {1, 0}, 4.0, cfg) == 1);  // c not confirmed: b
+  CHECK(candidate_to_test(cands, {0}, 4.0, cfg) == 0);     // none shows the cut: the first-ranked
+  CHECK(surrogate_cut(cands[1], 4.0, cfg));
+  CHECK_FALSE(surrogate_cut(cands[0], 4.0, cfg));
+}
