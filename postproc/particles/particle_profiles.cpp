@@ -47,6 +47,50 @@ std::vector<char> isolated_flags(const Particles& p, double reach) {
   return iso;
 }
 
+/// Of the particles with `keep` set, those connected to the upper box's floor (z = 0) through touching ones
+/// (centres closer than 1.05 (r_i + r_j)): a breadth-first search from the particles that lie on the floor. A
+/// cluster held up by a wall, or still falling, is not part of the bed.
+std::vector<char> connected_to_floor(const Particles& p, const std::vector<char>& keep, double cell) {
+  auto key = [cell](const Eigen::Vector3d& x) {
+    return std::array<long, 3>{static_cast<long>(std::floor(x.x() / cell)), static_cast<long>(std::floor(x.y() / cell)),
+                               static_cast<long>(std::floor(x.z() / cell))};
+  };
+  auto hash = [](const std::array<long, 3>& k) {
+    return (static_cast<std::size_t>(k[0]) * 73856093u) ^ (static_cast<std::size_t>(k[1]) * 19349663u) ^
+           (static_cast<std::size_t>(k[2]) * 83492791u);
+  };
+  std::unordered_map<std::size_t, std::vector<std::size_t>> grid;
+  std::vector<char> bed(p.size(), 0);
+  std::vector<std::size_t> queue;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!keep[i]) continue;
+    grid[hash(key(p.position_m[i]))].push_back(i);
+    if (p.position_m[i].z() - p.radius_m[i] < 0.25 * p.radius_m[i]) {
+      bed[i] = 1;
+      queue.push_back(i);
+    }
+  }
+  for (std::size_t q = 0; q < queue.size(); ++q) {
+    const std::size_t i = queue[q];
+    const auto k = key(p.position_m[i]);
+    for (long dx = -1; dx <= 1; ++dx)
+      for (long dy = -1; dy <= 1; ++dy)
+        for (long dz = -1; dz <= 1; ++dz) {
+          auto it = grid.find(hash({k[0] + dx, k[1] + dy, k[2] + dz}));
+          if (it == grid.end()) continue;
+          for (std::size_t j : it->second) {
+            if (bed[j]) continue;
+            const double reach = 1.05 * (p.radius_m[i] + p.radius_m[j]);
+            if ((p.position_m[j] - p.position_m[i]).squaredNorm() < reach * reach) {
+              bed[j] = 1;
+              queue.push_back(j);
+            }
+          }
+        }
+  }
+  return bed;
+}
+
 /// One banded extreme: per slice (y) and band (along b) the maximum of `value`; mean over the slices.
 /// `empty_value` (if finite) stands in for a slice with no particle in the band; otherwise such slices are
 /// ignored, and a band needs at least half of the slices.
@@ -161,6 +205,19 @@ DrawdownProfiles profiles_from_particles(const Particles& p, const ApparatusGeom
   // The bulk keeps away from the side walls too: adhesion holds a layer on them as well, which a crater fit
   // would otherwise follow up the wall.
   const double side_gap = opt.depth_region == DepthRegion::bulk ? opt.wall_gap_diameters * d : 0.0;
+  // The bulk of the upper box is its bed: the region's particles connected to its floor.
+  std::vector<char> upper_bed;
+  if (opt.depth_region == DepthRegion::bulk) {
+    std::vector<char> in_region(p.size(), 0);
+    double r_max = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Eigen::Vector3d& x = p.position_m[i];
+      in_region[i] = apparatus_region(g, x) == ApparatusRegion::upper_box && x.y() >= uy0 && x.y() <= uy1 &&
+                     std::abs(x.x()) <= hw - side_gap;
+      r_max = std::max(r_max, p.radius_m[i]);
+    }
+    upper_bed = connected_to_floor(p, in_region, 2.1 * r_max);
+  }
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (iso[i]) continue;
     const Eigen::Vector3d& x = p.position_m[i];
@@ -168,6 +225,7 @@ DrawdownProfiles profiles_from_particles(const Particles& p, const ApparatusGeom
     const ApparatusRegion where = apparatus_region(g, x);
     if (where == ApparatusRegion::upper_box) {
       if (x.y() < uy0 || x.y() > uy1 || std::abs(x.x()) > hw - side_gap) continue;
+      if (!upper_bed.empty() && !upper_bed[i]) continue;
       tops.push_back({x.x(), x.y(), x.z() + r});
       if (x.x() < 0.0) left.push_back({x.z(), x.y(), x.x() + r});
       else right.push_back({x.z(), x.y(), -(x.x() - r)});

@@ -14,7 +14,8 @@ namespace dd::postproc {
 /// - front: only particles within `front_depth_diameters` of the front (Perspex) wall, as the camera sees the
 ///   crater and heap through it;
 /// - bulk: only particles farther than `wall_gap_diameters` from the front, back and side walls, leaving out the
-///   layer that wall adhesion can hold on them.
+///   layer that wall adhesion can hold on them; in the upper box only those of them connected to its floor
+///   through touching particles (the bed, without clusters that hang from a wall or still fall).
 enum class DepthRegion { all, front, bulk };
 
 struct BandOptions {

@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include "postproc/drawdown/drawdown_fit.hpp"
 #include "postproc/errors.hpp"
 #include "postproc/particles/particle_profiles.hpp"
@@ -107,6 +109,18 @@ TEST_CASE("depth regions: the front view reads the layer at the front wall, the 
   p.source = "synthetic";
   CHECK(shear_mean(p, g, DepthRegion::front) == Approx(86.0).margin(1.0));
   CHECK(shear_mean(p, g, DepthRegion::bulk) == Approx(75.0).margin(0.5));
+  // A cluster of touching particles high in the crater, away from every wall and from the bed (held up by a wall
+  // elsewhere, or falling): not part of the bulk's bed.
+  Particles with_cluster = p;
+  for (int ix = -3; ix <= 3; ++ix)
+    for (int iy = -5; iy <= 5; ++iy)
+      for (int iz = 0; iz < 10; ++iz) {
+        with_cluster.position_m.emplace_back(ix * d, iy * d, 0.17 + iz * d);
+        with_cluster.radius_m.push_back(r);
+      }
+  CHECK(shear_mean(with_cluster, g, DepthRegion::bulk) == Approx(75.0).margin(0.5));
+  // (over every slice, where nothing asks for the bed, the same cluster moves the crater's angle)
+  CHECK(std::abs(shear_mean(with_cluster, g, DepthRegion::all) - shear_mean(p, g, DepthRegion::all)) > 1.0);
   // Every slice at once: the slices at the walls take the layers' innermost edge, which steepens the mean.
   CHECK(shear_mean(p, g, DepthRegion::all) > 76.5);
 }
