@@ -341,6 +341,10 @@ class Loop {
                                    std::vector<std::vector<double>>* xs) const;
   double heldout_rms(const std::vector<FoldResult>& folds, bool confirmed) const;
   double surface_prediction(size_t i, const std::vector<double>& x) const { return surf_[i].eval(x); }
+  /// The base model: the base sweep's surface of each datum.
+  Predict base_prediction() const {
+    return [this](size_t i, const std::vector<double>& x) { return surface_prediction(i, x); };
+  }
 
   const DiagnoseInputs& in_;
   const DiagnoseConfig cfg_;
@@ -484,7 +488,7 @@ void Loop::gather_data() {
 
 /// 1. The base optimum on every opening, with the tolerance bands as provisional scales.
 void Loop::fit_base_optimum() {
-  const Predict base_pred = [this](size_t i, const std::vector<double>& x) { return surface_prediction(i, x); };
+  const Predict base_pred = base_prediction();
   theta0_ = fit(base_pred, lo_, hi_, all_).x;
   d_.optimum = theta_map(theta0_);
 }
@@ -558,7 +562,7 @@ void Loop::set_error_scales() {
   used_openings_.clear();
   for (const auto& x : d_.data) used_openings_.insert(x.opening);
   if (used_openings_.size() < 2) throw RunError("after the noise runs fewer than two openings have usable data");
-  const Predict base_pred = [this](size_t i, const std::vector<double>& x) { return surface_prediction(i, x); };
+  const Predict base_pred = base_prediction();
   d_.base_all = fit(base_pred, lo_, hi_, all_).fit;
   for (size_t i = 0; i < d_.data.size(); ++i) d_.surrogate_at_optimum.push_back(base_pred(i, theta0_));
 }
@@ -645,7 +649,7 @@ double Loop::heldout_rms(const std::vector<FoldResult>& folds, bool confirmed) c
 
 /// 3. Leave-one-opening-out folds of the base model, and the penalty of one more parameter.
 void Loop::fit_base_folds() {
-  const Predict base_pred = [this](size_t i, const std::vector<double>& x) { return surface_prediction(i, x); };
+  const Predict base_pred = base_prediction();
   d_.base_folds = folds_of(base_pred, lo_, hi_, &base_x_);
   d_.base_heldout_error = heldout_rms(d_.base_folds, false);
   double n_train = 0;
