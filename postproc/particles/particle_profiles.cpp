@@ -1,6 +1,7 @@
 #include "postproc/particles/particle_profiles.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <sstream>
@@ -13,37 +14,47 @@ namespace dd::postproc {
 
 namespace {
 
-/// Marks particles with no other centre within `reach` (uniform hash grid, cell = reach).
-std::vector<char> isolated_flags(const Particles& p, double reach) {
-  auto key = [reach](const Eigen::Vector3d& x) {
-    return std::array<long, 3>{static_cast<long>(std::floor(x.x() / reach)),
-                               static_cast<long>(std::floor(x.y() / reach)),
-                               static_cast<long>(std::floor(x.z() / reach))};
-  };
-  auto hash = [](const std::array<long, 3>& k) {
+/// Particle indices hashed by cubic cell of side `cell`; near(x, f) calls f(j) for every particle in the 27 cells
+/// around x until f returns true.
+struct CellGrid {
+  explicit CellGrid(double cell_m) : cell(cell_m) {}
+  std::array<long, 3> key(const Eigen::Vector3d& x) const {
+    return {static_cast<long>(std::floor(x.x() / cell)), static_cast<long>(std::floor(x.y() / cell)),
+            static_cast<long>(std::floor(x.z() / cell))};
+  }
+  static std::size_t hash(const std::array<long, 3>& k) {
     return (static_cast<std::size_t>(k[0]) * 73856093u) ^ (static_cast<std::size_t>(k[1]) * 19349663u) ^
            (static_cast<std::size_t>(k[2]) * 83492791u);
-  };
-  std::unordered_map<std::size_t, std::vector<std::size_t>> grid;
-  grid.reserve(p.size());
-  for (std::size_t i = 0; i < p.size(); ++i) grid[hash(key(p.position_m[i]))].push_back(i);
-  std::vector<char> iso(p.size(), 1);
-  const double r2 = reach * reach;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const auto k = key(p.position_m[i]);
-    for (long dx = -1; dx <= 1 && iso[i]; ++dx)
-      for (long dy = -1; dy <= 1 && iso[i]; ++dy)
-        for (long dz = -1; dz <= 1 && iso[i]; ++dz) {
-          auto it = grid.find(hash({k[0] + dx, k[1] + dy, k[2] + dz}));
-          if (it == grid.end()) continue;
-          for (std::size_t j : it->second) {
-            if (j != i && (p.position_m[j] - p.position_m[i]).squaredNorm() < r2) {
-              iso[i] = 0;
-              break;
-            }
-          }
+  }
+  void add(std::size_t i, const Eigen::Vector3d& x) { cells[hash(key(x))].push_back(i); }
+  template <class F>
+  void near(const Eigen::Vector3d& x, F&& f) const {
+    const auto k = key(x);
+    for (long dx = -1; dx <= 1; ++dx)
+      for (long dy = -1; dy <= 1; ++dy)
+        for (long dz = -1; dz <= 1; ++dz) {
+          auto it = cells.find(hash({k[0] + dx, k[1] + dy, k[2] + dz}));
+          if (it == cells.end()) continue;
+          for (std::size_t j : it->second)
+            if (f(j)) return;
         }
   }
+  double cell;
+  std::unordered_map<std::size_t, std::vector<std::size_t>> cells;
+};
+
+/// Marks particles with no other centre within `reach` (cell = reach).
+std::vector<char> isolated_flags(const Particles& p, double reach) {
+  CellGrid grid(reach);
+  grid.cells.reserve(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) grid.add(i, p.position_m[i]);
+  std::vector<char> iso(p.size(), 1);
+  const double r2 = reach * reach;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    grid.near(p.position_m[i], [&](std::size_t j) {
+      if (j != i && (p.position_m[j] - p.position_m[i]).squaredNorm() < r2) iso[i] = 0;
+      return !iso[i];
+    });
   return iso;
 }
 
@@ -51,20 +62,12 @@ std::vector<char> isolated_flags(const Particles& p, double reach) {
 /// (centres closer than 1.05 (r_i + r_j)): a breadth-first search from the particles that lie on the floor. A
 /// cluster held up by a wall, or still falling, is not part of the bed.
 std::vector<char> connected_to_floor(const Particles& p, const std::vector<char>& keep, double cell) {
-  auto key = [cell](const Eigen::Vector3d& x) {
-    return std::array<long, 3>{static_cast<long>(std::floor(x.x() / cell)), static_cast<long>(std::floor(x.y() / cell)),
-                               static_cast<long>(std::floor(x.z() / cell))};
-  };
-  auto hash = [](const std::array<long, 3>& k) {
-    return (static_cast<std::size_t>(k[0]) * 73856093u) ^ (static_cast<std::size_t>(k[1]) * 19349663u) ^
-           (static_cast<std::size_t>(k[2]) * 83492791u);
-  };
-  std::unordered_map<std::size_t, std::vector<std::size_t>> grid;
+  CellGrid grid(cell);
   std::vector<char> bed(p.size(), 0);
   std::vector<std::size_t> queue;
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (!keep[i]) continue;
-    grid[hash(key(p.position_m[i]))].push_back(i);
+    grid.add(i, p.position_m[i]);
     if (p.position_m[i].z() - p.radius_m[i] < 0.25 * p.radius_m[i]) {
       bed[i] = 1;
       queue.push_back(i);
@@ -72,21 +75,14 @@ std::vector<char> connected_to_floor(const Particles& p, const std::vector<char>
   }
   for (std::size_t q = 0; q < queue.size(); ++q) {
     const std::size_t i = queue[q];
-    const auto k = key(p.position_m[i]);
-    for (long dx = -1; dx <= 1; ++dx)
-      for (long dy = -1; dy <= 1; ++dy)
-        for (long dz = -1; dz <= 1; ++dz) {
-          auto it = grid.find(hash({k[0] + dx, k[1] + dy, k[2] + dz}));
-          if (it == grid.end()) continue;
-          for (std::size_t j : it->second) {
-            if (bed[j]) continue;
-            const double reach = 1.05 * (p.radius_m[i] + p.radius_m[j]);
-            if ((p.position_m[j] - p.position_m[i]).squaredNorm() < reach * reach) {
-              bed[j] = 1;
-              queue.push_back(j);
-            }
-          }
-        }
+    grid.near(p.position_m[i], [&](std::size_t j) {
+      const double reach = 1.05 * (p.radius_m[i] + p.radius_m[j]);
+      if (!bed[j] && (p.position_m[j] - p.position_m[i]).squaredNorm() < reach * reach) {
+        bed[j] = 1;
+        queue.push_back(j);
+      }
+      return false;
+    });
   }
   return bed;
 }
