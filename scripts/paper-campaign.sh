@@ -23,7 +23,7 @@ verb=${1:-status}
 PLAN=${2:-$ROOT/scripts/paper-campaign.plan}
 PIDFILE=$CAMPAIGN_DIR/campaign.pid
 LOG=$CAMPAIGN_DIR/campaign.log
-HEADER="name,case,overrides,seed,threads,commit,status,stop_reason,flow_state,mass_initial_kg,mass_loss_kg,shear_deg,aor_deg,flow_time_s,steps,particles,wall_s,finished_utc,shear_front_deg,shear_bulk_deg"
+HEADER="name,case,overrides,seed,threads,commit,status,stop_reason,flow_state,mass_initial_kg,mass_loss_kg,shear_deg,aor_deg,flow_time_s,steps,particles,wall_s,finished_utc,shear_front_deg,shear_bulk_deg,ended_flow_time_s,ended_wall_s,ended_mass_loss_kg,ended_shear_deg,ended_aor_deg,ended_shear_bulk_deg"
 
 [ -f "$PLAN" ] || { echo "plan file not found: $PLAN" >&2; exit 2; }
 mkdir -p "$CAMPAIGN_DIR"
@@ -33,21 +33,49 @@ is_done() { [ -f "$RESULTS" ] && cut -d, -f1 "$RESULTS" | grep -qx "$1"; }
 
 running() { [ -f "$PIDFILE" ] && kill -0 "$(cat "$PIDFILE")" 2> /dev/null; }
 
-# The shear angle of one depth region (docs/angles.md "Depth regions"): the mean of the two walls, or empty.
-region_shear() {  # run-file region
-  local out="$CAMPAIGN_DIR/$(basename "$1" .h5).angles_$2.csv"
-  "$BUILD/dem-angles" "$1" --depth-region "$2" --csv "$out" > /dev/null 2>> "$LOG" || true
+# One angle of one depth region (docs/angles.md "Depth regions") of one snapshot (default the final one): the
+# mean of the two sides, or empty.
+region_angle() {  # run-file region column [snapshot]
+  local snap=${4:-} out="$CAMPAIGN_DIR/$(basename "$1" .h5).angles_$2${4:+_$4}.csv"
+  "$BUILD/dem-angles" "$1" --depth-region "$2" ${snap:+--snapshot "$snap"} --csv "$out" > /dev/null 2>> "$LOG" || true
   /usr/bin/python3 -c 'import csv, sys
-try: print(next(csv.DictReader(open(sys.argv[1])))["shear_deg_mean"])
-except (OSError, StopIteration, KeyError): print("")' "${out%.csv}_by_opening.csv"
+try: print(next(csv.DictReader(open(sys.argv[1])))[sys.argv[2]])
+except (OSError, StopIteration, KeyError): print("")' "${out%.csv}_by_opening.csv" "$3"
+}
+
+# Where a run with stop.snapshot_when_discharged would have stopped (docs/case-file.md "End of the run"): flow
+# time and wall time then, the mass lost by then, and the angles of its snapshot; six empty fields if it has none.
+ended_fields() {  # run-file
+  local at
+  at=$(/usr/bin/python3 - "$1" <<'EOF'
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1], "r") as f:
+    s, m, lc = f["summary"].attrs, f["metadata"].attrs, f["loadcell"]
+    t = float(s.get("discharge_ended_time_s", -1.0))
+    labels = [f["snapshots"][k].attrs.get("label", b"") for k in f["snapshots"]]
+    labels = [l.decode() if isinstance(l, bytes) else str(l) for l in labels]
+    if t < 0 or "discharge_ended" not in labels:
+        print(",,")
+    else:
+        ts, mu = np.asarray(lc["time_s"]), np.asarray(lc["mass_upper_kg"])
+        i = int(np.argmin(np.abs(ts - t)))
+        wall = float(s.get("discharge_ended_wall_s", -1.0))
+        print("%.3f,%s,%.4f" % (t - float(m["flap_open_time_s"]), "%.0f" % wall if wall >= 0 else "",
+                                float(s["mass_initial_kg"]) - mu[i]))
+EOF
+)
+  if [ "$at" = ",," ]; then echo ",,,,,"; return; fi
+  echo "$at,$(region_angle "$1" all shear_deg_mean discharge_ended),$(region_angle "$1" all aor_deg_mean discharge_ended),$(region_angle "$1" bulk shear_deg_mean discharge_ended)"
 }
 
 record() {  # name case overrides run-file wall-seconds -> one row appended to RESULTS, then committed
   local name=$1 case=$2 ov=$3 h5=$4 wall=$5 angles="$CAMPAIGN_DIR/$1.angles.csv"
   "$BUILD/dem-angles" "$h5" --csv "$angles" > /dev/null 2>> "$LOG" || true
   local shear_front shear_bulk
-  shear_front=$(region_shear "$h5" front)
-  shear_bulk=$(region_shear "$h5" bulk)
+  shear_front=$(region_angle "$h5" front shear_deg_mean)
+  shear_bulk=$(region_angle "$h5" bulk shear_deg_mean)
+  local ended
+  ended=$(ended_fields "$h5")
   local row
   row=$(/usr/bin/python3 - "$h5" "${angles%.csv}_by_opening.csv" <<'EOF'
 import csv, sys, h5py
@@ -69,10 +97,14 @@ EOF
 )
   IFS=, read -r seed threads status stop flow mi ml shear aor ft steps n <<< "$row"
   [ -f "$RESULTS" ] || echo "$HEADER" > "$RESULTS"
-  if [ "$(head -n 1 "$RESULTS")" != "$HEADER" ]; then  # a table without the depth-region columns: pad its rows
-    sed -i -e "1s/.*/$HEADER/" -e '2,$s/$/,,/' "$RESULTS"
+  local have want pad
+  have=$(head -n 1 "$RESULTS" | tr -cd , | wc -c)
+  want=$(echo "$HEADER" | tr -cd , | wc -c)
+  if [ "$have" -lt "$want" ]; then  # a table from before the later columns: pad its rows with empty fields
+    pad=$(printf ',%.0s' $(seq $((want - have))))
+    sed -i -e "1s/.*/$HEADER/" -e "2,\$s/\$/$pad/" "$RESULTS"
   fi
-  echo "$name,$(basename "$case"),${ov// /;},$seed,$threads,$(git -C "$ROOT" rev-parse --short HEAD),$status,$stop,$flow,$mi,$ml,$shear,$aor,$ft,$steps,$n,$wall,$(date -u +%FT%TZ),$shear_front,$shear_bulk" >> "$RESULTS"
+  echo "$name,$(basename "$case"),${ov// /;},$seed,$threads,$(git -C "$ROOT" rev-parse --short HEAD),$status,$stop,$flow,$mi,$ml,$shear,$aor,$ft,$steps,$n,$wall,$(date -u +%FT%TZ),$shear_front,$shear_bulk,$ended" >> "$RESULTS"
   if [ "$COMMIT_RESULTS" = 1 ]; then
     git -C "$ROOT" add "$RESULTS" &&
       git -C "$ROOT" commit -q -m "data/paper: campaign run $name finished (paper-campaign.sh)" -- "$RESULTS" ||

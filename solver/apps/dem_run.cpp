@@ -97,6 +97,9 @@ int run(const Options& o) {
                 r.stop_reason == "discharge_ended" ? "discharge ended" : "time.flow_time_s reached",
                 static_cast<long long>(r.particle_count), static_cast<long long>(r.steps), r.dt_s, r.wall_time_s,
                 r.loop_time_s, r.threads, r.settled ? "" : " (bed not settled when the flaps opened)", ro.out_path.c_str());
+    if (r.stop_reason != "discharge_ended" && r.discharge_ended_time_s >= 0)
+      std::printf("dem-run: the discharge ended after %.3g s of flow (snapshot \"discharge_ended\"; wall %.1f s then)\n",
+                  r.discharge_ended_time_s - r.flap_open_time_s, r.discharge_ended_wall_s);
     return dd::kExitOk;
   } catch (const dd::PhysicsError& e) {
     dd::write_unstable_run_file(c, ro.out_path, e.what(), ro.threads);

@@ -94,6 +94,9 @@ struct TimeSpec {
 /// When a run ends before time.flow_time_s: the discharge has ended (docs/case-file.md, "End of the run").
 struct StopSpec {
   bool when_discharged = true;
+  /// With when_discharged = false: the run goes on, and the first sample where the criterion holds gets a
+  /// snapshot "discharge_ended" (the stopped run's end state) and its times in the run file.
+  bool snapshot_when_discharged = false;
   double hold_time_s = 0.3;                ///< the quiet conditions held this long, s
   double ke_per_mass_j_kg = 1e-4;          ///< KE_translational / mass of all particles below this, J/kg
   double mass_rate_fraction_per_s = 0.002; ///< upper box mass lost over the hold time, per s, / initial mass

@@ -263,6 +263,7 @@ CaseConfig build_config(toml::table& t) {
   c.time.dt_s = num(t, "time.dt_s");
   c.time.flow_time_s = num(t, "time.flow_time_s");
   c.stop.when_discharged = flag(t, "stop.when_discharged");
+  c.stop.snapshot_when_discharged = flag(t, "stop.snapshot_when_discharged");
   c.stop.hold_time_s = num(t, "stop.hold_time_s");
   c.stop.ke_per_mass_j_kg = num(t, "stop.ke_per_mass_j_kg");
   c.stop.mass_rate_fraction_per_s = num(t, "stop.mass_rate_fraction_per_s");

@@ -134,6 +134,8 @@ std::vector<KeySpec> build() {
 
       opt("stop.when_discharged", KeyKind::kBool, "true", -kInf, kInf,
           "end the run before time.flow_time_s once the discharge has ended (docs/case-file.md, \"End of the run\")"),
+      opt("stop.snapshot_when_discharged", KeyKind::kBool, "false", -kInf, kInf,
+          "with stop.when_discharged = false: snapshot \"discharge_ended\" where the run would have stopped, and go on"),
       opt("stop.hold_time_s", KeyKind::kDouble, "0.3", 0, 100,
           "the discharge has ended when the quiet conditions below held for this long, s", true),
       opt("stop.ke_per_mass_j_kg", KeyKind::kDouble, "1e-4", 0, 1000,

@@ -109,6 +109,8 @@ std::string run_file_image(const CaseConfig& c, const RunResult& r) {
       h5::write_attr(s, "flow_state", std::string(r.status != "ok" ? "unknown" : (r.arching ? "arching" : "flow")));
       h5::write_attr(s, "status", r.status);
       h5::write_attr(s, "stop_reason", r.stop_reason);
+      h5::write_attr(s, "discharge_ended_time_s", r.discharge_ended_time_s);
+      h5::write_attr(s, "discharge_ended_wall_s", r.discharge_ended_wall_s);
       h5::write_attr(s, "message", r.message);
     }
     std::string image = h5::file_image(f);

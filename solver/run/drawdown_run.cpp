@@ -83,11 +83,14 @@ class Runner {
   RunResult run() {
     check_cohesion_stability(c_);
     const auto wall_start = std::chrono::steady_clock::now();
+    wall_start_ = wall_start;
     bool resumed = false;
     if (o_.resume && !o_.out_path.empty() && std::filesystem::exists(checkpoint_path())) {
       load_checkpoint();
       resumed = true;
       res_.resumed_from_time_s = sim_->time_s();
+      for (const auto& s : res_.snapshots)  // its wall time was the earlier session's, not kept
+        if (s.label == "discharge_ended") res_.discharge_ended_time_s = s.time_s;
     } else {
       start_fresh();
     }
@@ -194,10 +197,15 @@ class Runner {
     if (t >= st_.next_sample_t) {
       sample_loadcell();
       st_.next_sample_t += c_.output.loadcell_interval_s;
-      if (st_.phase == 1 && c_.stop.when_discharged && discharge_ended(t)) {
-        take_snapshot("end");
-        res_.stop_reason = "discharge_ended";
-        return true;
+      if (st_.phase == 1 && watch_discharge() && discharge_ended(t)) {
+        res_.discharge_ended_time_s = t;
+        res_.discharge_ended_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
+        if (c_.stop.when_discharged) {
+          take_snapshot("end");
+          res_.stop_reason = "discharge_ended";
+          return true;
+        }
+        take_snapshot("discharge_ended");
       }
     }
     while (st_.phase == 1 && st_.next_snapshot < static_cast<std::int64_t>(snap_times_.size()) &&
@@ -214,6 +222,16 @@ class Runner {
   /// kinetic energy per mass has stayed below stop.ke_per_mass_j_kg at every sample for stop.hold_time_s, and the
   /// upper box lost less than stop.mass_rate_fraction_per_s of its initial mass per second over that time. A window
   /// whose mass rate is too high starts again from this sample.
+  /// Whether this sample evaluates the stop criterion: always when it ends the run; with
+  /// snapshot_when_discharged only until it first holds (its snapshot, kept in the checkpoint, says so).
+  bool watch_discharge() const {
+    if (c_.stop.when_discharged) return true;
+    if (!c_.stop.snapshot_when_discharged) return false;
+    for (const auto& s : res_.snapshots)
+      if (s.label == "discharge_ended") return false;
+    return true;
+  }
+
   bool discharge_ended(double t) {
     const auto& sp = c_.stop;
     // Translational only: no rolling model resists spin about a contact normal, so a few particles lying alone or
@@ -492,6 +510,7 @@ class Runner {
   DriverState st_;
   RunResult res_;
   std::vector<double> snap_times_;
+  std::chrono::steady_clock::time_point wall_start_;
   std::vector<std::string> vtk_files_;
   std::vector<double> vtk_times_;
   std::chrono::steady_clock::time_point last_progress_, progress_start_;

@@ -29,6 +29,7 @@ TEST_CASE("end of discharge: an arched run stops early with the mass loss of the
   const RunResult stopped = run(small_case(arch));
   auto full_overrides = arch;
   full_overrides.push_back("stop.when_discharged=false");
+  full_overrides.push_back("stop.snapshot_when_discharged=true");
   const RunResult full = run(small_case(full_overrides));
   CHECK(stopped.stop_reason == "discharge_ended");
   CHECK(full.stop_reason == "flow_time");
@@ -40,6 +41,20 @@ TEST_CASE("end of discharge: an arched run stops early with the mass loss of the
   // The same run up to the stop (deterministic), and nothing leaves the upper box afterwards: the losses agree to
   // within one particle (1.9e-4 kg at most here).
   CHECK(std::abs(stopped.mass_loss_kg - full.mass_loss_kg) <= 2e-4);
+  // The full-length run marks where it would have stopped: its "discharge_ended" snapshot is the stopped run's
+  // end state, bit for bit, so one run to time.flow_time_s measures both ends.
+  CHECK(full.discharge_ended_time_s == stopped.discharge_ended_time_s);
+  CHECK(stopped.discharge_ended_time_s == stopped.end_time_s);
+  const Snapshot* mark = nullptr;
+  for (const auto& s : full.snapshots)
+    if (s.label == "discharge_ended") mark = &s;
+  REQUIRE(mark != nullptr);
+  const Snapshot& end = stopped.snapshots.back();
+  CHECK(end.label == "end");
+  CHECK(mark->time_s == end.time_s);
+  CHECK(mark->id == end.id);
+  CHECK(mark->x == end.x);
+  CHECK(mark->v == end.v);
 }
 
 TEST_CASE("end of discharge: a run still flowing at time.flow_time_s is not stopped early", "[stop]") {
