@@ -128,14 +128,22 @@ run_all() {
     # A run resumes on the thread count it started with (results are reproducible per count).
     local threads_file="$CAMPAIGN_DIR/$name.threads"
     [ -f "$threads_file" ] && [ -f "$h5.ckpt" ] || echo "$THREADS" > "$threads_file"
+    # A start that was killed outright (the session's end) logged no wall time: count it up to its last
+    # checkpoint, the work this start resumes from.
+    local started_file="$CAMPAIGN_DIR/$name.started_at"
+    if [ -f "$started_file" ] && [ -f "$h5.ckpt" ]; then
+      local lost=$(( $(date -r "$h5.ckpt" +%s) - $(cat "$started_file") ))
+      [ "$lost" -gt 0 ] && echo "$lost" >> "$wall_file"
+    fi
+    echo "$t0" > "$started_file"
     if "$BUILD/dem-run" "$ROOT/$case" "${sets[@]}" --set output.checkpoint_interval_s=0.25 \
          --threads "$(cat "$threads_file")" --resume --quiet --out "$h5" >> "$LOG" 2>&1; then
-      echo $(( $(date +%s) - t0 )) >> "$wall_file"
+      echo $(( $(date +%s) - t0 )) >> "$wall_file"; rm -f "$started_file"
       record "$name" "$case" "$rest" "$h5" "$(awk '{s += $1} END {print s}' "$wall_file")"
       echo "$(date -u +%FT%TZ) $name: done" >> "$LOG"
     else
       rc=$?
-      echo $(( $(date +%s) - t0 )) >> "$wall_file"
+      echo $(( $(date +%s) - t0 )) >> "$wall_file"; rm -f "$started_file"
       echo "$(date -u +%FT%TZ) $name: dem-run exit $rc" >> "$LOG"
       [ "$rc" = 5 ] && return 5  # interrupted (checkpoint written): leave the rest for the next start
       [ -f "$h5" ] && record "$name" "$case" "$rest" "$h5" "$(awk '{s += $1} END {print s}' "$wall_file")"  # unstable
