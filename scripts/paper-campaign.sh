@@ -44,11 +44,13 @@ except (OSError, StopIteration, KeyError): print("")' "${out%.csv}_by_opening.cs
 }
 
 # Where a run with stop.snapshot_when_discharged would have stopped (docs/case-file.md "End of the run"): flow
-# time and wall time then, the mass lost by then, and the angles of its snapshot; six empty fields if it has none.
-ended_fields() {  # run-file
+# time and wall time then (dem-run's, from its last start, plus the earlier starts' wall seconds), the mass lost by
+# then, and the angles of its snapshot; six empty fields if it has none.
+ended_fields() {  # run-file earlier-starts-wall-seconds
   local at
-  at=$(/usr/bin/python3 - "$1" <<'EOF'
+  at=$(/usr/bin/python3 - "$1" "$2" <<'EOF'
 import sys, h5py, numpy as np
+earlier = float(sys.argv[2])
 with h5py.File(sys.argv[1], "r") as f:
     s, m, lc = f["summary"].attrs, f["metadata"].attrs, f["loadcell"]
     t = float(s.get("discharge_ended_time_s", -1.0))
@@ -60,7 +62,7 @@ with h5py.File(sys.argv[1], "r") as f:
         ts, mu = np.asarray(lc["time_s"]), np.asarray(lc["mass_upper_kg"])
         i = int(np.argmin(np.abs(ts - t)))
         wall = float(s.get("discharge_ended_wall_s", -1.0))
-        print("%.3f,%s,%.4f" % (t - float(m["flap_open_time_s"]), "%.0f" % wall if wall >= 0 else "",
+        print("%.3f,%s,%.4f" % (t - float(m["flap_open_time_s"]), "%.0f" % (earlier + wall) if wall >= 0 else "",
                                 float(s["mass_initial_kg"]) - mu[i]))
 EOF
 )
@@ -75,7 +77,7 @@ record() {  # name case overrides run-file wall-seconds -> one row appended to R
   shear_front=$(region_angle "$h5" front shear_deg_mean)
   shear_bulk=$(region_angle "$h5" bulk shear_deg_mean)
   local ended
-  ended=$(ended_fields "$h5")
+  ended=$(ended_fields "$h5" "$(head -n -1 "$CAMPAIGN_DIR/$name.wall_s" 2> /dev/null | awk '{s += $1} END {print s + 0}')")
   local row
   row=$(/usr/bin/python3 - "$h5" "${angles%.csv}_by_opening.csv" <<'EOF'
 import csv, sys, h5py

@@ -1,0 +1,121 @@
+#!/usr/bin/env python3
+"""Tables of docs/paper-case.md from the campaign's results (data/paper/campaign_results.csv, written by
+scripts/paper-campaign.sh): the full rig against the paper's Tables 2 and 3, the mid rig beside the full one at
+the paper's best fit, and the end-of-discharge stop against runs to 6 s. Prints markdown on stdout.
+
+Usage: scripts/paper-tables.py [RESULTS_CSV]
+Only runs at the paper's best fit (no override of the contact or wall parameters) that went on until their
+discharge ended or to 6 s enter the first two tables; screening runs (1.5 s) and candidates do not.
+"""
+import csv
+import math
+import statistics
+import sys
+
+# The seed paper (docs/physics.md "The seed paper"): experiment (Table 2) and best-fit LIGGGHTS (Table 3), per
+# opening in mm: mass loss kg, shear angle deg, AOR deg (None: not given).
+EXPERIMENT = {90: (0.47, None, 1.75), 120: (7.23, 78.57, 28.7), 150: (7.79, 84.51, 30.1)}
+PAPER_SIM = {90: (0.43, None, 1.25), 120: (8.36, 77.49, 40.35), 150: (8.77, 83.03, 35.1)}
+# The agreement the mid rig must reach against the full one (issue: mass loss within 5 %, angles within 3 deg).
+MASS_TOL_REL, ANGLE_TOL_DEG = 0.05, 3.0
+# Keys that change the material or the model: a row with any of them is not at the paper's best fit.
+MODEL_PREFIXES = ("contact.", "walls.", "particles.", "fill.", "apparatus.upper_width_m")
+
+
+def overrides(row):
+    return dict(kv.split("=", 1) for kv in row["overrides"].split(";") if "=" in kv)
+
+
+def num(text):
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def opening_mm(row):
+    return int(round(1000 * float(overrides(row)["apparatus.slot_width_m"])))
+
+
+def at_best_fit_to_end(row):
+    ov = overrides(row)
+    if any(k.startswith(MODEL_PREFIXES) for k in ov):
+        return False
+    return num(ov.get("time.flow_time_s")) >= 6 and row["status"] == "ok"
+
+
+def fmt(x, digits=2):
+    return "" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
+
+
+def mean_sd(values):
+    v = [x for x in values if not math.isnan(x)]
+    if not v:
+        return math.nan, math.nan, 0
+    return statistics.fmean(v), (statistics.stdev(v) if len(v) > 1 else math.nan), len(v)
+
+
+def shear(row):
+    """The shear angle of the run: the bulk's (docs/angles.md "Depth regions") where fitted, else the whole depth's."""
+    b = num(row.get("shear_bulk_deg"))
+    return b if not math.isnan(b) else num(row["shear_deg"])
+
+
+def full_table(rows):
+    print("| opening | seed | mass loss kg | shear deg, bulk / front | AOR deg | ended after s | wall s |"
+          " paper's LIGGGHTS: mass / shear / AOR | experiment: mass / shear / AOR |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        o = opening_mm(r)
+        ps, ex = PAPER_SIM[o], EXPERIMENT[o]
+        print(f"| {o} mm | {r['seed']} | {fmt(num(r['mass_loss_kg']))} ({r['flow_state']}) | "
+              f"{fmt(num(r['shear_bulk_deg']), 1)} / {fmt(num(r['shear_front_deg']), 1)} | {fmt(num(r['aor_deg']), 1)} | "
+              f"{fmt(num(r['flow_time_s']), 1)} ({r['stop_reason']}) | {r['wall_s']} | "
+              f"{ps[0]} / {ps[1] or 'n/a'} / {ps[2]} | {ex[0]} / {ex[1] or 'n/a'} / {ex[2]} |")
+
+
+def agreement_table(mid, full):
+    print("| opening | quantity | mid: mean +- sd (seeds) | full: mean +- sd (seeds) | mid - full | tolerance | within |")
+    print("|---|---|---|---|---|---|---|")
+    for o in sorted({opening_mm(r) for r in mid} | {opening_mm(r) for r in full}):
+        m = [r for r in mid if opening_mm(r) == o]
+        f = [r for r in full if opening_mm(r) == o]
+        for name, get, rel in (("mass loss kg", lambda r: num(r["mass_loss_kg"]), True),
+                               ("shear deg (bulk)", shear, False), ("AOR deg", lambda r: num(r["aor_deg"]), False)):
+            mm, ms, mn = mean_sd([get(r) for r in m])
+            fm, fs, fn = mean_sd([get(r) for r in f])
+            diff = mm - fm
+            tol = MASS_TOL_REL * fm if rel else ANGLE_TOL_DEG
+            ok = "" if math.isnan(diff) else ("yes" if abs(diff) <= tol else "no")
+            print(f"| {o} mm | {name} | {fmt(mm)} +- {fmt(ms)} ({mn}) | {fmt(fm)} +- {fmt(fs)} ({fn}) | {fmt(diff)} | "
+                  f"{'5 %' if rel else '3 deg'} | {ok} |")
+
+
+def stop_table(rows):
+    print("| run | seed | stop after s of flow | mass loss kg, stop / 6 s | shear deg (bulk), stop / 6 s |"
+          " AOR deg, stop / 6 s | wall s, to the stop / to 6 s |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['name']} | {r['seed']} | {fmt(num(r['ended_flow_time_s']), 2)} | "
+              f"{fmt(num(r['ended_mass_loss_kg']), 3)} / {fmt(num(r['mass_loss_kg']), 3)} | "
+              f"{fmt(num(r['ended_shear_bulk_deg']), 1)} / {fmt(num(r['shear_bulk_deg']), 1)} | "
+              f"{fmt(num(r['ended_aor_deg']), 1)} / {fmt(num(r['aor_deg']), 1)} | {r['ended_wall_s']} / {r['wall_s']} |")
+
+
+def main():
+    path = sys.argv[1] if len(sys.argv) > 1 else "data/paper/campaign_results.csv"
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    full = [r for r in rows if r["case"] == "paper.toml" and at_best_fit_to_end(r)]
+    mid = [r for r in rows if r["case"] == "paper_mid.toml" and at_best_fit_to_end(r)]
+    stops = [r for r in rows if r.get("ended_flow_time_s")]
+    print("### The full rig at the paper's best fit\n")
+    full_table(full) if full else print("(no full-size run to the end of its discharge yet)")
+    print("\n### The mid rig beside the full one, the paper's best fit\n")
+    agreement_table(mid, full)
+    print("\n### The end-of-discharge stop against runs to 6 s\n")
+    stop_table(stops) if stops else print("(no run with stop.snapshot_when_discharged yet)")
+
+
+if __name__ == "__main__":
+    main()
