@@ -12,7 +12,7 @@ namespace {
 using namespace dd::calib;
 
 struct Options {
-  std::string config, meas, sweep, out, solver;
+  std::string config, meas, sweep, out, solver, out_of_family;
   int procs = 1, threads = 1;
   std::uint64_t seed = 1;
   bool null_model = false, quiet = false;
@@ -32,15 +32,16 @@ RunOptions run_options(const Options& o) {
 int cmd_run(const Options& o) {
   const DiagnoseInputs in{o.config, o.meas, o.sweep, o.out, run_options(o)};
   const Diagnosis d = diagnose(in);
-  std::printf("named cause: %s\n%s\nreport: %s/report.md (%d solver runs started)\n", d.named_cause.c_str(),
-              d.verdict.c_str(), o.out.c_str(), d.solver_runs);
+  std::printf("finding: %s; named cause: %s\n%s\nreport: %s/report.md (%d solver runs started)\n",
+              to_string(d.finding), d.named_cause.c_str(), d.verdict.c_str(), o.out.c_str(), d.solver_runs);
   return dd::kExitOk;
 }
 
 int cmd_synth(const Options& o) {
   const RunOptions ro = run_options(o);
   const DiagnoseConfig c = read_diagnose_config(o.config);
-  const SynthResult r = synthesize(c, o.openings, o.seed, o.null_model, o.out, ro);
+  const OutOfFamily* oof = o.out_of_family.empty() ? nullptr : &find_out_of_family(c, o.out_of_family);
+  const SynthResult r = synthesize(c, o.openings, o.seed, o.null_model, oof, o.out, ro);
   std::printf("synthetic measurements: %s (hidden: %s, strength %g; truth in %s)\n", r.measured_file.c_str(),
               r.candidate.c_str(), r.strength, r.truth_file.c_str());
   return dd::kExitOk;
@@ -63,7 +64,10 @@ int main(int argc, char** argv) {
   synth_cmd->add_option("--seed", o.seed, "draws the hidden candidate, its strength and the noise")->required();
   synth_cmd->add_option("--openings", o.openings, "slot widths, m")->delimiter(',')->required();
   synth_cmd->add_option("--out", o.out, "output folder (measured.toml, truth.toml, runs)")->required();
-  synth_cmd->add_flag("--null", o.null_model, "no hidden effect: data of the base model itself");
+  auto* null_flag = synth_cmd->add_flag("--null", o.null_model, "no hidden effect: data of the base model itself");
+  synth_cmd->add_option("--out-of-family", o.out_of_family,
+                        "hide the [[out_of_family]] entry NAME instead of a candidate (an effect no candidate models)")
+      ->excludes(null_flag);
   for (auto* c : {run_cmd, synth_cmd}) {
     c->add_option("-P,--procs", o.procs, "concurrent solver runs")->check(CLI::PositiveNumber);
     c->add_option("-T,--threads", o.threads, "threads per run")->check(CLI::PositiveNumber);

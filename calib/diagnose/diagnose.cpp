@@ -267,6 +267,10 @@ std::string pct(double x) {
 
 }  // namespace
 
+const char* to_string(Finding f) {
+  return f == Finding::explained ? "explained" : f == Finding::unexplained ? "unexplained" : "consistent";
+}
+
 const char* to_string(AngleDelta a) {
   return a == AngleDelta::mean ? "mean" : a == AngleDelta::linear ? "linear" : "per_opening";
 }
@@ -833,6 +837,7 @@ void Loop::confirm() {
   std::stable_sort(ranked_.begin(), ranked_.end(), [&](size_t x, size_t y) {
     return d_.candidates[x].penalised_error < d_.candidates[y].penalised_error;
   });
+  for (size_t r = 0; r < ranked_.size(); ++r) d_.candidates[ranked_[r]].rank = static_cast<int>(r + 1);
   ranked_.resize(std::min(ranked_.size(), static_cast<size_t>(cfg_.confirm_top)));
   const size_t n_conf = cfg_.confirm_seeds.size();
   // Order of the runs: base and the first-ranked candidate interleaved per fold and seed, then the others.
@@ -921,7 +926,8 @@ void Loop::decide() {
   const Verdict v = decide_cause(d_.candidates[static_cast<size_t>(d_.best_candidate)], d_.base_heldout_error,
                                  d_.base_confirmed_error, cfg_);
   d_.named_cause = v.named_cause;
-  if (v.named_cause != "none") d_.gain_pct = v.gain_pct;
+  d_.finding = v.finding;
+  if (v.finding == Finding::explained) d_.gain_pct = v.gain_pct;
   d_.verdict = v.text;
 }
 
@@ -952,6 +958,7 @@ Verdict decide_cause(const CandidateResult& b, double e0, double e0c, const Diag
   Verdict v;
   char buf[600];
   if (misfit && sur_gain && conf_gain) {
+    v.finding = Finding::explained;
     v.named_cause = b.candidate.name;
     v.gain_pct = 100 * (e0c - b.confirmed_error) / e0c;
     std::snprintf(buf, sizeof buf,
@@ -962,11 +969,13 @@ Verdict decide_cause(const CandidateResult& b, double e0, double e0c, const Diag
                   cfg.min_base_error, 100 * cfg.min_rel_gain, cfg.min_abs_gain, 100 * cfg.min_rel_gain_surrogate,
                   cfg.min_abs_gain_surrogate);
   } else {
+    // A misfit no candidate removes is a finding of its own (unexplained): the cause lies outside the candidates.
+    v.finding = misfit ? Finding::unexplained : Finding::consistent;
     v.named_cause = "none";
     std::string why;
     if (!misfit) why = "the base model's held-out error is within the noise";
-    else if (!sur_gain) why = "no candidate lowers the penalised held-out error enough";
-    else why = "the best candidate's gain was not confirmed by the confirmation runs";
+    else if (!sur_gain) why = "unexplained misfit, no candidate lowers the penalised held-out error enough";
+    else why = "unexplained misfit, the best candidate's gain was not confirmed by the confirmation runs";
     std::snprintf(buf, sizeof buf,
                   "none: %s (base %.2f surrogate / %.2f confirmed noise units; best candidate %s %.2f penalised / "
                   "%.2f confirmed; thresholds: base >= %.2f, cut >= %.0f %% and >= %.2f units confirmed, >= %.0f "

@@ -32,6 +32,15 @@ struct Candidate {
   double synth_lo = 0, synth_hi = 0;     ///< strength range drawn by the synthetic-data generator
 };
 
+/// An effect outside the candidates (docs/diagnose.md "Out-of-family effects"): case keys that change the truth of
+/// synthetic data in a way no candidate models (e.g. another wall friction, CDT rolling instead of EPSD2). The
+/// diagnosis of such data must not name a candidate.
+struct OutOfFamily {
+  std::string name;                        ///< e.g. "wall_friction"
+  std::string description;                 ///< one line for truth.toml
+  std::map<std::string, std::string> set;  ///< case keys added to the [synth] truth, e.g. walls.friction = 0.8
+};
+
 /// How a candidate's change of an angle (shear, AOR) is estimated over the openings ([delta] angles).
 enum class AngleDelta {
   per_opening,  ///< from the paired runs at each opening alone
@@ -59,6 +68,7 @@ struct DiagnoseConfig {
   bool confirm_own_scatter = false;
   AngleOptions angles;
   std::vector<Candidate> candidates;
+  std::vector<OutOfFamily> out_of_family;  ///< [[out_of_family]]: effects `synth --out-of-family` can hide
   // Synthetic data ([synth]): the hidden truth's base parameters, repetitions and measurement noise.
   std::map<std::string, std::string> truth;
   std::vector<int> synth_seeds{101, 102, 103};
@@ -118,7 +128,16 @@ struct CandidateResult {
   std::map<std::string, double> confirm_scatter;  ///< own_runs: pooled seed scatter per observable key (relative
                                                   ///< for mass loss and flow rate, deg for angles)
   double gain_pct = 0;                   ///< (base - penalised) / base x 100
+  int rank = 0;  ///< 1 = lowest penalised error: the order in which confirm_top picks the candidates to confirm
 };
+
+/// What a diagnosis finds (docs/diagnose.md "Method" 6).
+enum class Finding {
+  explained,    ///< the base model misfits beyond the noise and a candidate explains it (named)
+  unexplained,  ///< the base model misfits beyond the noise, but no candidate passes the cuts
+  consistent,   ///< the base model's misfit is within the noise: nothing to explain
+};
+const char* to_string(Finding f);  ///< "explained", "unexplained" or "consistent"
 
 struct Diagnosis {
   std::string measurements_file, base_sweep_dir, config_file;
@@ -144,7 +163,8 @@ struct Diagnosis {
   int confirmed_candidates = 1;          ///< how many best-ranked candidates were confirmed
   std::vector<std::string> pattern;      ///< sentences: what the base fit gets wrong
   std::vector<CandidateResult> candidates;
-  std::string named_cause = "none";
+  std::string named_cause = "none";     ///< the candidate's name when explained, else "none"
+  Finding finding = Finding::consistent;
   std::string verdict;                   ///< one paragraph: why this cause (or none)
   int best_candidate = -1;  ///< the candidate the decision tested (lowest confirmed error of the confirmed), -1 none
   double gain_pct = 0;                   ///< confirmed held-out error cut of the named cause, %
@@ -177,28 +197,37 @@ bool surrogate_cut(const CandidateResult& c, double base_surrogate, const Diagno
 size_t candidate_to_test(const std::vector<CandidateResult>& candidates, const std::vector<size_t>& confirmed,
                          double base_surrogate, const DiagnoseConfig& cfg);
 struct Verdict {
-  std::string named_cause;  ///< the candidate's name, or "none"
+  Finding finding = Finding::consistent;
+  std::string named_cause;  ///< the candidate's name when explained, else "none"
   double gain_pct = 0;      ///< the confirmed cut when named, %
   std::string text;         ///< one sentence with the errors and the thresholds
 };
-/// A cause is named when the base's confirmed error is at least min_base_error, `best` shows the surrogate cut,
-/// and its confirmed error is <= (1 - min_rel_gain) x the base's and lower by at least min_abs_gain.
+/// A cause is named (explained) when the base's confirmed error is at least min_base_error, `best` shows the
+/// surrogate cut, and its confirmed error is <= (1 - min_rel_gain) x the base's and lower by at least min_abs_gain.
+/// Otherwise the finding is unexplained when the base's confirmed error is at least min_base_error, consistent
+/// when it is below (or not finite).
 Verdict decide_cause(const CandidateResult& best, double base_surrogate, double base_confirmed,
                      const DiagnoseConfig& cfg);
 
-/// Synthetic "measured" data: the truth of the config's [synth] table plus, unless `null_model`, one candidate
-/// at a strength drawn from `seed` (both uniform), run at every opening of `openings_m` with each synth seed,
-/// plus measurement noise. Writes OUT/measured.toml (the pipeline's input) and OUT/truth.toml (hidden).
+/// Synthetic "measured" data: the truth of the config's [synth] table plus one candidate at a strength drawn from
+/// `seed` (both uniform), or nothing (`null_model`), or the case keys of `out_of_family` (no candidate); run at
+/// every opening of `openings_m` with each synth seed, plus measurement noise. Writes OUT/measured.toml (the
+/// pipeline's input) and OUT/truth.toml (hidden).
 struct SynthResult {
-  std::string candidate = "none";
+  std::string candidate = "none";  ///< the hidden candidate, "none" or "out_of_family:NAME"
   double strength = 0;
   std::string measured_file, truth_file;
 };
 /// The hidden effect of `seed`: a candidate drawn uniformly among those with a synth_range, and a strength uniform
 /// in it (3 significant digits). Consumes the first two numbers of the generator `synthesize` seeds with `seed`.
 SynthResult draw_hidden_effect(const DiagnoseConfig& c, std::uint64_t seed);
+/// The [[out_of_family]] entry `name`; InputError naming the file and the names allowed when there is none.
+const OutOfFamily& find_out_of_family(const DiagnoseConfig& c, const std::string& name);
+/// `out_of_family` non-null: its keys join the truth and no candidate is hidden (null_model must then be false).
+/// The measurement noise of null and out-of-family data of one seed is the same draw.
 SynthResult synthesize(const DiagnoseConfig& c, const std::vector<double>& openings_m, std::uint64_t seed,
-                       bool null_model, const std::string& out_dir, const RunOptions& run);
+                       bool null_model, const OutOfFamily* out_of_family, const std::string& out_dir,
+                       const RunOptions& run);
 
 /// Writes report.md, report.json and the figure into `dir` (each via a .part file and a rename).
 void write_diagnosis(const Diagnosis& d, const std::string& dir);

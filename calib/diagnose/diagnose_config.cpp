@@ -86,12 +86,54 @@ std::map<std::string, std::string> key_values(const toml::node* n, const std::st
   return out;
 }
 
+/// [[out_of_family]]: each a name and the case keys it changes. A key a candidate varies or switches on, or a key of
+/// the [synth] truth (a base parameter the fit moves), would make the effect a member of the family: refused.
+std::vector<OutOfFamily> out_of_family(const toml::table& root, const DiagnoseConfig& c, const std::string& path) {
+  std::vector<OutOfFamily> out;
+  const toml::node* node = root.get("out_of_family");
+  if (!node) return out;
+  const toml::array* arr = node->as_array();
+  if (!arr) throw InputError(path, "line " + std::to_string(node->source().begin.line) +
+                                       ": out_of_family must be an array of tables ([[out_of_family]])");
+  std::set<std::string> names;
+  for (const auto& cand : c.candidates) names.insert(cand.name);
+  for (size_t i = 0; i < arr->size(); ++i) {
+    const std::string ctx = "out_of_family[" + std::to_string(i) + "]";
+    const toml::table* t = (*arr)[i].as_table();
+    if (!t) throw InputError(path, ctx + " must be a table");
+    const std::string line = "line " + std::to_string(t->source().begin.line) + ": ";
+    check_keys(*t, {"name", "description", "set"}, path, ctx);
+    OutOfFamily o;
+    o.name = (*t)["name"].value_or(std::string());
+    if (o.name.empty()) throw InputError(path, line + ctx + " needs a name");
+    if (!names.insert(o.name).second)
+      throw InputError(path, line + ctx + ": name '" + o.name + "' is already a candidate's or out_of_family's");
+    o.description = (*t)["description"].value_or(std::string());
+    o.set = key_values(t->get("set"), path, ctx + ".set");
+    if (o.set.empty())
+      throw InputError(path, line + ctx + ".set must name at least one case key, e.g. { \"walls.friction\" = 0.8 }");
+    for (const auto& [k, v] : o.set) {
+      for (const auto& cand : c.candidates)
+        if (k == cand.key || cand.on.count(k))
+          throw InputError(path, line + ctx + ".set: '" + k + "' is a key of candidate " + cand.name +
+                                     " (allowed: keys no candidate varies or switches on)");
+      if (c.truth.count(k))
+        throw InputError(path, line + ctx + ".set: '" + k + "' is a key of [synth] truth, a base parameter " +
+                                   "(allowed: keys outside the base model)");
+    }
+    out.push_back(o);
+  }
+  return out;
+}
+
 }  // namespace
 
 DiagnoseConfig read_diagnose_config(const std::string& path) {
   const toml::table root = read_toml_file(path, "diagnosis file");
-  check_keys(root, {"base_case", "seeds", "decision", "noise_floor", "angles", "delta", "candidate", "synth"}, path,
-             "");
+  check_keys(root,
+             {"base_case", "seeds", "decision", "noise_floor", "angles", "delta", "candidate", "out_of_family",
+              "synth"},
+             path, "");
   DiagnoseConfig c;
   c.source = path;
   const auto base = root["base_case"].value<std::string>();
@@ -215,7 +257,18 @@ DiagnoseConfig read_diagnose_config(const std::string& path) {
     c.synth_mass_noise_rel = number_in(*s, "mass_noise_rel", c.synth_mass_noise_rel, 0, 1, path, "synth");
     c.synth_angle_noise_deg = number_in(*s, "angle_noise_deg", c.synth_angle_noise_deg, 0, 45, path, "synth");
   }
+  c.out_of_family = out_of_family(root, c, path);
   return c;
+}
+
+const OutOfFamily& find_out_of_family(const DiagnoseConfig& c, const std::string& name) {
+  std::string names;
+  for (const auto& o : c.out_of_family) {
+    if (o.name == name) return o;
+    names += (names.empty() ? "" : ", ") + o.name;
+  }
+  throw InputError(c.source, "no [[out_of_family]] entry named '" + name + "' (allowed: " +
+                                 (names.empty() ? "none, the file has no [[out_of_family]] table" : names) + ")");
 }
 
 }  // namespace dd::calib

@@ -2,6 +2,7 @@
 // per observable before (base) and after (best candidate).
 #include <cairo.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -143,17 +144,39 @@ void plot_errors(const Diagnosis& d, const std::string& base, dd::io::OutputSet*
   }, outputs);
 }
 
+/// One sentence for people: what the finding means for the base model and the candidates.
+std::string finding_sentence(const Diagnosis& d) {
+  const std::string e0 = fmt(d.base_confirmed_error, "%.2f");
+  switch (d.finding) {
+    case Finding::explained:
+      return "The base model misfits the data beyond the noise (confirmed held-out error " + e0 +
+             " noise units), and the candidate " + d.named_cause + " explains the misfit.";
+    case Finding::unexplained:
+      return "The base model misfits the data beyond the noise (confirmed held-out error " + e0 +
+             " noise units), but no candidate extension explains it: the cause lies outside the candidates.";
+    default:
+      return "The base model fits the data within the noise (confirmed held-out error " + e0 +
+             " noise units, below the misfit threshold): there is nothing to explain.";
+  }
+}
+
 }  // namespace
 
 void write_diagnosis(const Diagnosis& d, const std::string& dir) {
   fs::create_directories(dir);
   const CandidateResult* best = d.best_candidate >= 0 ? &d.candidates[static_cast<size_t>(d.best_candidate)] : nullptr;
+  // The candidates in rank order (lowest penalised error first), the order the confirmation picks them in.
+  std::vector<const CandidateResult*> by_rank;
+  for (const auto& c : d.candidates) by_rank.push_back(&c);
+  std::stable_sort(by_rank.begin(), by_rank.end(),
+                   [](const CandidateResult* a, const CandidateResult* b) { return a->rank < b->rank; });
   // Markdown.
   std::ostringstream md;
   md << "# Discrepancy diagnosis\n\n";
   md << "- measurements: `" << d.measurements_file << "`\n- base sweep: `" << d.base_sweep_dir << "` (grid over ";
   for (size_t k = 0; k < d.base_keys.size(); ++k) md << (k ? ", " : "") << "`" << d.base_keys[k] << "`";
   md << ")\n- diagnosis file: `" << d.config_file << "`\n- solver runs started by this call: " << d.solver_runs << "\n\n";
+  md << "## Finding: **" << to_string(d.finding) << "**\n\n" << finding_sentence(d) << "\n\n";
   md << "## Named cause: **" << d.named_cause << "**\n\n" << d.verdict << "\n\n";
   md << "## What the best base fit gets wrong\n\n";
   md << "Base optimum (all openings, the +-band half-widths as error scales): " << params_text(d.optimum)
@@ -183,7 +206,8 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
     for (const auto& s : d.dropped) md << "- " << s << "\n";
   }
   md << "\n## Candidates\n\nHeld-out error: RMS over the held-out openings (fit on the others) of (simulated - "
-        "measured) / sigma. Penalty for the extra parameter: x sqrt(n_train / (n_train - 1)). Angle changes (shear, "
+        "measured) / sigma. Penalty for the extra parameter: x sqrt(n_train / (n_train - 1)). Rank: by penalised "
+        "error, lowest first (the candidates are listed in this order). Angle changes (shear, "
         "AOR) of each level: "
      << (d.angle_delta == AngleDelta::mean     ? "the mean over the openings (`delta.angles = \"mean\"`)"
          : d.angle_delta == AngleDelta::linear ? "a line in the slot width over the openings (`delta.angles = \"linear\"`)"
@@ -204,12 +228,15 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
     md << " (relative for mass loss and flow rate, deg for angles).\n\n";
   }
   auto confirmed_text = [&](double e) { return e < 0 ? std::string("not run") : fmt(e, "%.2f"); };
-  md << "| model | extra parameter (all openings) | held-out (surrogate) | penalised | confirmed | gain vs base |\n"
-        "|---|---|---|---|---|---|\n";
-  md << "| base | - | " << fmt(d.base_heldout_error, "%.2f") << " | - | "
+  md << "| model | rank | extra parameter (all openings) | held-out (surrogate) | penalised | confirmed | gain vs base "
+        "|\n"
+        "|---|---|---|---|---|---|---|\n";
+  md << "| base | - | - | " << fmt(d.base_heldout_error, "%.2f") << " | - | "
      << confirmed_text(d.base_confirmed_error) << " | - |\n";
-  for (const auto& c : d.candidates) {
-    md << "| " << c.candidate.name << " | " << c.candidate.key << " = " << value_text(c.all_data.params.at(c.candidate.key))
+  for (const CandidateResult* cp : by_rank) {
+    const CandidateResult& c = *cp;
+    md << "| " << c.candidate.name << " | " << c.rank << " | "
+       << c.candidate.key << " = " << value_text(c.all_data.params.at(c.candidate.key))
        << " " << c.candidate.unit << " (base " << value_text(c.base_value) << "; delta measured at " << params_text(c.centre)
        << (c.rounds > 1 ? ", round 2" : "") << ") | " << fmt(c.heldout_error, "%.2f")
        << " | " << fmt(c.penalised_error, "%.2f") << " | "
@@ -236,7 +263,8 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
 
   // JSON.
   std::ostringstream js;
-  js << "{\n  \"named_cause\": " << json_quote(d.named_cause) << ",\n  \"verdict\": " << json_quote(d.verdict)
+  js << "{\n  \"finding\": " << json_quote(to_string(d.finding)) << ",\n  \"named_cause\": "
+     << json_quote(d.named_cause) << ",\n  \"verdict\": " << json_quote(d.verdict)
      << ",\n  \"gain_pct\": " << json_num(d.gain_pct) << ",\n  \"solver_runs\": " << d.solver_runs
      << ",\n  \"angle_delta\": " << json_quote(to_string(d.angle_delta))
      << ",\n  \"base\": {\"optimum\": " << params_json(d.optimum) << ", \"params\": " << params_json(d.base_all.params)
@@ -263,8 +291,9 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
   for (size_t i = 0; i < d.dropped.size(); ++i) js << (i ? ", " : "") << json_quote(d.dropped[i]);
   js << "],\n  \"candidates\": [\n";
   for (size_t c = 0; c < d.candidates.size(); ++c) {
-    const auto& k = d.candidates[c];
-    js << "    {\"name\": " << json_quote(k.candidate.name) << ", \"key\": " << json_quote(k.candidate.key)
+    const auto& k = *by_rank[c];
+    js << "    {\"name\": " << json_quote(k.candidate.name) << ", \"rank\": " << k.rank
+       << ", \"key\": " << json_quote(k.candidate.key)
        << ", \"base_value\": " << json_num(k.base_value) << ", \"params\": " << params_json(k.all_data.params)
        << ", \"delta_centre\": " << params_json(k.centre) << ", \"rounds\": " << k.rounds
        << ", \"heldout_error\": " << json_num(k.heldout_error) << ", \"penalised_error\": " << json_num(k.penalised_error)

@@ -2,6 +2,7 @@
 // repetitions per opening, and measurement noise on each repetition.
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -30,6 +31,15 @@ double normal(std::mt19937_64& rng) {
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
 }
 
+/// A case value as TOML: numbers and booleans as they are, anything else (a model name) quoted.
+std::string toml_value(const std::string& v) {
+  if (v == "true" || v == "false") return v;
+  char* end = nullptr;
+  std::strtod(v.c_str(), &end);
+  if (!v.empty() && *end == '\0') return v;
+  return "\"" + v + "\"";
+}
+
 }  // namespace
 
 SynthResult draw_hidden_effect(const DiagnoseConfig& c, std::uint64_t seed) {
@@ -53,22 +63,31 @@ SynthResult draw_hidden_effect(const DiagnoseConfig& c, std::uint64_t seed) {
 }
 
 SynthResult synthesize(const DiagnoseConfig& c, const std::vector<double>& openings_m, std::uint64_t seed,
-                       bool null_model, const std::string& out_dir, const RunOptions& run) {
+                       bool null_model, const OutOfFamily* out_of_family, const std::string& out_dir,
+                       const RunOptions& run) {
   if (c.truth.empty()) throw InputError(c.source, "[synth] truth = { ... } is needed to generate data");
   if (openings_m.empty()) throw InputError(c.source, "no openings given for the synthetic data");
+  if (null_model && out_of_family)
+    throw InputError(c.source, "null data and an out-of-family effect exclude each other");
   std::mt19937_64 rng(seed);
   SynthResult res;
   const Candidate* hidden = nullptr;
-  if (!null_model) {
+  Assignment truth = c.truth;
+  if (out_of_family) {
+    res.candidate = "out_of_family:" + out_of_family->name;
+    for (const auto& [k, v] : out_of_family->set) truth[k] = v;
+  } else if (!null_model) {
     res = draw_hidden_effect(c, seed);
     for (const auto& cand : c.candidates)
       if (cand.name == res.candidate) hidden = &cand;
   }
-  rng.discard(null_model ? 1 : 2);  // past the draw's numbers (one for null data): the noise stream follows
+  // Past the draw's numbers (one without a drawn candidate): the noise stream follows, so null and out-of-family
+  // data of one seed carry the same noise.
+  rng.discard(hidden ? 2 : 1);
   std::vector<PlannedRun> runs;
   for (double slot : openings_m)
     for (int s : c.synth_seeds) {
-      Assignment a = c.truth;
+      Assignment a = truth;
       a["apparatus.slot_width_m"] = value_text(slot);
       a["run.seed"] = std::to_string(s);
       if (hidden) {
@@ -130,8 +149,14 @@ SynthResult synthesize(const DiagnoseConfig& c, const std::vector<double>& openi
   tr << "# Hidden truth of " << res.measured_file << " (not for the pipeline)\nseed = " << seed << "\ncandidate = \""
      << res.candidate << "\"\n";
   if (hidden) tr << "key = \"" << hidden->key << "\"\nstrength = " << value_text(res.strength) << "\n";
+  // JSON's string escapes are valid TOML.
+  if (out_of_family) tr << "description = " << json_quote(out_of_family->description) << "\n";
   tr << "[truth]\n";
-  for (const auto& [k, v] : c.truth) tr << "\"" << k << "\" = " << v << "\n";
+  for (const auto& [k, v] : c.truth) tr << "\"" << k << "\" = " << toml_value(v) << "\n";
+  if (out_of_family) {
+    tr << "[out_of_family]\n";
+    for (const auto& [k, v] : out_of_family->set) tr << "\"" << k << "\" = " << toml_value(v) << "\n";
+  }
   write_text_atomic(res.truth_file, tr.str(), &outputs);
   commit_outputs(outputs);
   return res;

@@ -256,3 +256,83 @@ TEST_CASE("decision rule: the tested candidate is the lowest confirmed among tho
   CHECK(surrogate_cut(cands[1], 4.0, cfg));
   CHECK_FALSE(surrogate_cut(cands[0], 4.0, cfg));
 }
+
+TEST_CASE("decision rule: the finding is explained, unexplained or consistent, split at min_base_error",
+          "[diagnose]") {
+  using namespace dd::calib;
+  DiagnoseConfig cfg;  // min_base_error 1.5
+  CHECK(std::string(to_string(Finding::explained)) == "explained");
+  CHECK(std::string(to_string(Finding::unexplained)) == "unexplained");
+  CHECK(std::string(to_string(Finding::consistent)) == "consistent");
+  // A cut at every threshold: explained, and named.
+  Verdict v = decide_cause(candidate("wall_adhesion", 1.0, 1.0), 2.0, 2.0, cfg);
+  CHECK(v.finding == Finding::explained);
+  CHECK(v.named_cause == "wall_adhesion");
+  // The base exactly at min_base_error with no candidate cut: a misfit nothing explains.
+  v = decide_cause(candidate("wall_adhesion", 1.5, 1.5), 1.5, 1.5, cfg);
+  CHECK(v.finding == Finding::unexplained);
+  CHECK(v.named_cause == "none");
+  CHECK_THAT(v.text, Catch::Contains("unexplained misfit"));
+  // Just below it: within the noise, whatever the candidate does.
+  v = decide_cause(candidate("wall_adhesion", 0.1, 0.1), 1.49, 1.49, cfg);
+  CHECK(v.finding == Finding::consistent);
+  CHECK(v.named_cause == "none");
+  CHECK_THAT(v.text, Catch::Contains("within the noise"));
+  // Above it, each cut missing in turn: unexplained (surrogate 2.9 of 4 is 27.5 %; confirmed 3.5 of 4 is 12.5 %).
+  CHECK(decide_cause(candidate("c", 2.9, 1.0), 4.0, 4.0, cfg).finding == Finding::unexplained);
+  CHECK(decide_cause(candidate("c", 2.0, 3.5), 4.0, 4.0, cfg).finding == Finding::unexplained);
+  // A confirmed cut just short of the absolute threshold (0.99 units) at a base of 1.6: unexplained, not named.
+  v = decide_cause(candidate("c", 0.61, 0.61), 1.6, 1.6, cfg);
+  CHECK(v.finding == Finding::unexplained);
+  CHECK(v.named_cause == "none");
+  // The split follows the threshold it is given.
+  cfg.min_base_error = 4.5;
+  CHECK(decide_cause(candidate("c", 2.0, 2.0), 4.0, 4.0, cfg).finding == Finding::consistent);
+  // No confirmed base error (NaN): no misfit shown.
+  CHECK(decide_cause(candidate("c", 2.0, 2.0), 4.0, std::nan(""), cfg).finding == Finding::consistent);
+}
+
+TEST_CASE("diagnosis file: [[out_of_family]] entries parse, and bad ones name the file, the key and the rule",
+          "[diagnose]") {
+  const DiagnoseConfig shipped = read_diagnose_config(std::string(DD_SOURCE_DIR) + "/data/diagnose/diagnose.toml");
+  REQUIRE(shipped.out_of_family.size() == 2);
+  CHECK(find_out_of_family(shipped, "wall_friction").set.at("walls.friction") == "0.8");
+  CHECK(find_out_of_family(shipped, "cdt_rolling").set.at("contact.rolling_model") == "cdt");
+  const fs::path d = fresh("out_of_family");
+  write(d / "case.toml", "# not read by the parser\n");
+  const std::string head = "base_case = \"case.toml\"\n[[candidate]]\nname = \"wall_adhesion\"\nkey = \"walls.aed_j_m3\"\n"
+                           "levels = [1]\non = { \"contact.x_model\" = \"on\" }\n";
+  const std::string truth = "[synth]\ntruth = { \"contact.ced_j_m3\" = 1e5 }\n";
+  const auto ok = write(d / "ok.toml", head + "[[out_of_family]]\nname = \"wf\"\ndescription = \"walls\"\n"
+                                              "set = { \"walls.friction\" = 0.8, \"contact.rolling_model\" = \"cdt\" }\n" +
+                                              truth);
+  const DiagnoseConfig c = read_diagnose_config(ok);
+  REQUIRE(c.out_of_family.size() == 1);
+  CHECK(c.out_of_family[0].description == "walls");
+  CHECK(c.out_of_family[0].set.at("contact.rolling_model") == "cdt");
+  CHECK_THAT(error_of([&] { find_out_of_family(c, "nope"); }),
+             Catch::Contains("ok.toml") && Catch::Contains("'nope'") && Catch::Contains("allowed: wf"));
+  CHECK_THAT(error_of([&] { find_out_of_family(read_diagnose_config(write(d / "no.toml", head)), "wf"); }),
+             Catch::Contains("no [[out_of_family]] table"));
+  auto err = [&](const std::string& name, const std::string& entry, const std::string& tail = "") {
+    return error_of([&] { read_diagnose_config(write(d / name, head + "[[out_of_family]]\n" + entry + tail)); });
+  };
+  CHECK_THAT(err("noname.toml", "set = { \"walls.friction\" = 0.8 }\n"),
+             Catch::Contains("noname.toml") && Catch::Contains("line 7") && Catch::Contains("out_of_family[0] needs a name"));
+  CHECK_THAT(err("noset.toml", "name = \"wf\"\n"), Catch::Contains("out_of_family[0].set must name at least one"));
+  CHECK_THAT(err("clash.toml", "name = \"wall_adhesion\"\nset = { \"walls.friction\" = 0.8 }\n"),
+             Catch::Contains("name 'wall_adhesion' is already"));
+  CHECK_THAT(err("key.toml", "name = \"wf\"\nset = { \"walls.aed_j_m3\" = 5e5 }\n"),
+             Catch::Contains("key.toml") && Catch::Contains("out_of_family[0].set: 'walls.aed_j_m3'") &&
+                 Catch::Contains("candidate wall_adhesion") && Catch::Contains("allowed: keys no candidate varies"));
+  CHECK_THAT(err("on.toml", "name = \"wf\"\nset = { \"contact.x_model\" = \"off\" }\n"),
+             Catch::Contains("'contact.x_model' is a key of candidate wall_adhesion"));
+  CHECK_THAT(err("truth.toml", "name = \"wf\"\nset = { \"contact.ced_j_m3\" = 2e5 }\n", truth),
+             Catch::Contains("'contact.ced_j_m3' is a key of [synth] truth") &&
+                 Catch::Contains("allowed: keys outside the base model"));
+  CHECK_THAT(err("unknown.toml", "name = \"wf\"\nvalue = 1\n"),
+             Catch::Contains("unknown key 'out_of_family[0].value'") && Catch::Contains("allowed: description, name, set"));
+  CHECK_THAT(err("table.toml", "name = \"wf\"\nset = 0.8\n"), Catch::Contains("out_of_family[0].set must be a table"));
+  CHECK_THAT(error_of([&] { read_diagnose_config(write(d / "arr.toml", "out_of_family = 3\n" + head)); }),
+             Catch::Contains("arr.toml") && Catch::Contains("line 1") && Catch::Contains("array of tables"));
+}

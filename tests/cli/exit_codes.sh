@@ -155,6 +155,10 @@ case_dem_diagnose() {
     --openings 0.05 --out d --solver "$fake"
   expect 2 "bad.toml: line 1" "diagnosis syntax" -- synth bad.toml --seed 1 --openings 0.05 --out d --solver "$fake"
   expect 2 "solver not found" "no solver" -- synth "$config" --seed 1 --openings 0.05 --out d --solver nosolver
+  expect 2 "no [[out_of_family]] entry named 'nope' (allowed: wall_friction, cdt_rolling)" "unknown out-of-family" -- \
+    synth "$config" --seed 1 --openings 0.05 --out d --solver "$fake" --out-of-family nope
+  expect 2 "excludes" "null and out-of-family" -- synth "$config" --seed 1 --openings 0.05 --out d --solver "$fake" \
+    --null --out-of-family wall_friction
   expect 4 "missing.toml: cannot open measurement file" "missing measurements" -- run "$config" \
     --measurements missing.toml --base-sweep nosweep --out d --solver "$fake"
   FAKE_DEM_SLEEP_S=60 FAKE_DEM_PIDFILE=$W/pids expect_stopped 5 "stopped by signal 15" "SIGTERM" "$W/pids" -- \
