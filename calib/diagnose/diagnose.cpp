@@ -12,6 +12,8 @@
 #include <set>
 #include <sstream>
 
+#include <Eigen/Dense>
+
 #include "calib/errors.hpp"
 #include "calib/surface/iso.hpp"
 #include "calib/sweep/collect.hpp"
@@ -334,6 +336,8 @@ class Loop {
   Predict extended_prediction(const Candidate& cand, const std::vector<double>& centre, DeltaCurve curve) const;
   void confirm();
   void choose_best();
+  std::vector<double> prediction_variance(const Predict& pred, const std::vector<double>& x,
+                                          const std::vector<size_t>& train, const std::vector<size_t>& test) const;
   void decide();
 
   std::map<std::string, double> theta_map(const std::vector<double>& x) const;
@@ -886,6 +890,19 @@ void Loop::confirm() {
         own_var[model][x.observable].second += 1;
       }
     }
+  // With `with_fit`, every model's confirmed sigma adds the variance of the base fold fit's prediction: the same
+  // widening for all models, so a candidate is not favoured for an uncertain fit of its own.
+  std::vector<std::vector<double>> fit_var(d_.base_folds.size());
+  for (size_t f = 0; f < d_.base_folds.size(); ++f) {
+    const FoldResult& fr = d_.base_folds[f];
+    fit_var[f].assign(fr.test.size(), 0.0);
+    if (!cfg_.confirm_sigma_with_fit) continue;
+    std::vector<size_t> train;
+    for (size_t i = 0; i < d_.data.size(); ++i)
+      if (d_.data[i].opening != fr.held_out) train.push_back(i);
+    fit_var[f] = prediction_variance(base_prediction(), base_x_[f], train, fr.test);
+  }
+  d_.confirm_sigma_with_fit = cfg_.confirm_sigma_with_fit;
   // With `own_runs`, a model's confirmed errors are in units of its own predictive scatter: an extension that makes
   // the flow or the heap more erratic predicts a noisier 3-seed mean than the base optimum's noise runs suggest, and
   // measured against their scatter a right model would be off by more than 1.
@@ -905,9 +922,13 @@ void Loop::confirm() {
                        floor_sigma(cfg_, x.observable, x.measured));
     }
     std::vector<FoldResult>& folds = folds_of_model(model);
-    for (FoldResult& fr : folds) {
+    for (size_t f = 0; f < folds.size(); ++f) {
+      FoldResult& fr = folds[f];
       fr.confirmed_sigma.clear();
-      for (size_t i : fr.test) fr.confirmed_sigma.push_back(sg[i]);
+      for (size_t j = 0; j < fr.test.size(); ++j) {
+        const double s = sg[fr.test[j]];
+        fr.confirmed_sigma.push_back(cfg_.confirm_sigma_with_fit ? std::sqrt(s * s + fit_var[f][j]) : s);
+      }
     }
     double& err = model == 0 ? d_.base_confirmed_error : d_.candidates[ranked_[model - 1]].confirmed_error;
     err = heldout_rms(folds, true);
@@ -919,6 +940,44 @@ void Loop::confirm() {
 void Loop::choose_best() {
   d_.best_candidate = static_cast<int>(candidate_to_test(d_.candidates, ranked_, d_.base_heldout_error, cfg_));
   d_.confirmed_candidates = static_cast<int>(ranked_.size());
+}
+
+/// The variance of `pred`'s prediction of each `test` datum from a fit at `x` to the data in `train` (weights
+/// 1 / sigma^2): g_t^T (J^T W J)^+ g_t with the gradients by central differences (one-sided at a bound). The
+/// variance is the unconstrained fit's, also for a parameter the fit left at a bound of the base grid: a fit on two
+/// openings runs along a valley of nearly equivalent parameters to a bound, and its extrapolation is as uncertain
+/// as the valley is long.
+std::vector<double> Loop::prediction_variance(const Predict& pred, const std::vector<double>& x,
+                                              const std::vector<size_t>& train, const std::vector<size_t>& test) const {
+  std::vector<size_t> free;
+  for (size_t k = 0; k < nk_; ++k)
+    if (hi_[k] > lo_[k]) free.push_back(k);
+  auto grad = [&](size_t i) {
+    Eigen::VectorXd g(static_cast<Eigen::Index>(free.size()));
+    for (size_t j = 0; j < free.size(); ++j) {
+      const size_t k = free[j];
+      std::vector<double> xp = x, xm = x;
+      const double h = 1e-3 * (hi_[k] - lo_[k]);
+      xp[k] = std::min(hi_[k], x[k] + h);
+      xm[k] = std::max(lo_[k], x[k] - h);
+      g(static_cast<Eigen::Index>(j)) = (pred(i, xp) - pred(i, xm)) / (xp[k] - xm[k]);
+    }
+    return g;
+  };
+  std::vector<double> var(test.size(), 0.0);
+  if (free.empty()) return var;
+  const auto nf = static_cast<Eigen::Index>(free.size());
+  Eigen::MatrixXd fisher = Eigen::MatrixXd::Zero(nf, nf);
+  for (size_t i : train) {
+    const Eigen::VectorXd g = grad(i) / d_.data[i].sigma;
+    fisher += g * g.transpose();
+  }
+  const Eigen::MatrixXd cov = fisher.completeOrthogonalDecomposition().pseudoInverse();
+  for (size_t t = 0; t < test.size(); ++t) {
+    const Eigen::VectorXd g = grad(test[t]);
+    var[t] = g.dot(cov * g);
+  }
+  return var;
 }
 
 /// 6. Decision.
@@ -963,8 +1022,8 @@ Verdict decide_cause(const CandidateResult& b, double e0, double e0c, const Diag
     v.gain_pct = 100 * (e0c - b.confirmed_error) / e0c;
     std::snprintf(buf, sizeof buf,
                   "%s: held-out error %.2f -> %.2f noise units (surrogate, penalised), %.2f -> %.2f in confirmation "
-                  "runs: a cut of %.0f %%, beyond the noise (thresholds: base >= %.2f, cut >= %.0f %% and >= %.2f units "
-                  "confirmed, >= %.0f %% and >= %.2f units in the surrogate).",
+                  "runs: a cut of %.0f %%, beyond the noise (thresholds: base >= %.2f, cut >= %.0f %% and >= %.2f "
+                  "units confirmed, >= %.0f %% and >= %.2f units in the surrogate).",
                   b.candidate.name.c_str(), e0, b.penalised_error, e0c, b.confirmed_error, v.gain_pct,
                   cfg.min_base_error, 100 * cfg.min_rel_gain, cfg.min_abs_gain, 100 * cfg.min_rel_gain_surrogate,
                   cfg.min_abs_gain_surrogate);

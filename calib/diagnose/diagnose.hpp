@@ -66,6 +66,10 @@ struct DiagnoseConfig {
   /// Seed scatter in the confirmed errors' sigma ([decision] confirm_scatter): `base_optimum` (the noise runs', for
   /// every model) or `own_runs` (each model's own confirmation runs, pooled per observable).
   bool confirm_own_scatter = false;
+  /// The sigma of a confirmed held-out value ([decision] confirm_sigma): `noise` (measurement and run scatter) or
+  /// `with_fit` (plus the variance of the base fold fit's prediction there, for every model: a right base model
+  /// extrapolated from two openings is then off by about 1).
+  bool confirm_sigma_with_fit = false;
   AngleOptions angles;
   std::vector<Candidate> candidates;
   std::vector<OutOfFamily> out_of_family;  ///< [[out_of_family]]: effects `synth --out-of-family` can hide
@@ -111,7 +115,8 @@ struct FoldResult {
   ModelFit fit;
   std::vector<size_t> test;  ///< datum indices of the held-out opening
   std::vector<double> confirmed;  ///< mean of the confirmation runs per test datum (NaN when not run)
-  std::vector<double> confirmed_sigma;  ///< error scale of each confirmed value (the model's own with own_runs)
+  std::vector<double> confirmed_sigma;  ///< error scale of each confirmed value (the model's own with own_runs;
+                                        ///< plus the base fold fit's prediction variance with confirm_sigma with_fit)
 };
 
 struct CandidateResult {
@@ -158,6 +163,7 @@ struct Diagnosis {
   std::vector<FoldResult> base_folds;
   double base_heldout_error = 0;
   double base_confirmed_error = -1;
+  bool confirm_sigma_with_fit = false;    ///< confirmed errors' sigma adds the base fold fits' prediction variance
   std::map<std::string, double> base_confirm_scatter;  ///< own_runs: as CandidateResult::confirm_scatter
   bool confirm_own_scatter = false;      ///< confirmed errors in units of each model's own seed scatter
   int confirmed_candidates = 1;          ///< how many best-ranked candidates were confirmed

@@ -159,7 +159,7 @@ DiagnoseConfig read_diagnose_config(const std::string& path) {
   }
   if (const toml::table* d = root["decision"].as_table()) {
     check_keys(*d, {"min_base_error", "min_rel_gain", "min_abs_gain", "min_abs_gain_surrogate",
-                    "min_rel_gain_surrogate", "confirm_scatter", "confirm_top"},
+                    "min_rel_gain_surrogate", "confirm_scatter", "confirm_top", "confirm_sigma"},
                path, "decision");
     if (const toml::node* n = d->get("confirm_scatter")) {
       const auto v = n->value<std::string>();
@@ -167,6 +167,13 @@ DiagnoseConfig read_diagnose_config(const std::string& path) {
       if (!v || (*v != "base_optimum" && *v != "own_runs"))
         throw InputError(path, line + "decision.confirm_scatter must be \"base_optimum\" or \"own_runs\"");
       c.confirm_own_scatter = *v == "own_runs";
+    }
+    if (const toml::node* n = d->get("confirm_sigma")) {
+      const auto v = n->value<std::string>();
+      const std::string line = "line " + std::to_string(n->source().begin.line) + ": ";
+      if (!v || (*v != "noise" && *v != "with_fit"))
+        throw InputError(path, line + "decision.confirm_sigma must be \"noise\" or \"with_fit\"");
+      c.confirm_sigma_with_fit = *v == "with_fit";
     }
     const double top = number_in(*d, "confirm_top", c.confirm_top, 1, 10, path, "decision");
     if (top != static_cast<int>(top)) throw InputError(path, "decision.confirm_top must be a whole number in [1, 10]");

@@ -146,17 +146,17 @@ void plot_errors(const Diagnosis& d, const std::string& base, dd::io::OutputSet*
 
 /// One sentence for people: what the finding means for the base model and the candidates.
 std::string finding_sentence(const Diagnosis& d) {
-  const std::string e0 = fmt(d.base_confirmed_error, "%.2f");
+  const std::string e0 = "confirmed held-out error " + fmt(d.base_confirmed_error, "%.2f") + " noise units";
   switch (d.finding) {
     case Finding::explained:
-      return "The base model misfits the data beyond the noise (confirmed held-out error " + e0 +
-             " noise units), and the candidate " + d.named_cause + " explains the misfit.";
+      return "The base model misfits the data beyond the noise (" + e0 + "), and the candidate " + d.named_cause +
+             " explains the misfit.";
     case Finding::unexplained:
-      return "The base model misfits the data beyond the noise (confirmed held-out error " + e0 +
-             " noise units), but no candidate extension explains it: the cause lies outside the candidates.";
+      return "The base model misfits the data beyond the noise (" + e0 +
+             "), but no candidate extension explains it: the cause lies outside the candidates.";
     default:
-      return "The base model fits the data within the noise (confirmed held-out error " + e0 +
-             " noise units, below the misfit threshold): there is nothing to explain.";
+      return "The base model fits the data within the noise (" + e0 +
+             ", below the misfit threshold): there is nothing to explain.";
   }
 }
 
@@ -227,6 +227,10 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
     }
     md << " (relative for mass loss and flow rate, deg for angles).\n\n";
   }
+  if (d.confirm_sigma_with_fit)
+    md << "Each confirmed value's sigma also carries the variance of the base fold fit's prediction there "
+          "(`decision.confirm_sigma = \"with_fit\"`), the same for every model: a right base model extrapolated from "
+          "the other openings is off by about 1 in these units.\n\n";
   auto confirmed_text = [&](double e) { return e < 0 ? std::string("not run") : fmt(e, "%.2f"); };
   md << "| model | rank | extra parameter (all openings) | held-out (surrogate) | penalised | confirmed | gain vs base "
         "|\n"
@@ -270,8 +274,11 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
      << ",\n  \"base\": {\"optimum\": " << params_json(d.optimum) << ", \"params\": " << params_json(d.base_all.params)
      << ", \"heldout_error\": "
      << json_num(d.base_heldout_error) << ", \"confirmed_error\": " << json_num(d.base_confirmed_error)
+
      << ", \"confirm_scatter\": " << params_json(d.base_confirm_scatter) << "},\n  \"confirm_scatter_mode\": "
-     << json_quote(d.confirm_own_scatter ? "own_runs" : "base_optimum") << ",\n  \"best_candidate\": "
+     << json_quote(d.confirm_own_scatter ? "own_runs" : "base_optimum")
+     << ",\n  \"confirm_sigma\": " << json_quote(d.confirm_sigma_with_fit ? "with_fit" : "noise")
+     << ",\n  \"best_candidate\": "
      << (best ? json_quote(best->candidate.name) : std::string("null")) << ",\n  \"pattern\": [";
   for (size_t i = 0; i < d.pattern.size(); ++i) js << (i ? ", " : "") << json_quote(d.pattern[i]);
   js << "],\n  \"data\": [\n";

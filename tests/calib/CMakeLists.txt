@@ -2,12 +2,15 @@
 add_executable(fake-dem-run fake_dem_run.cpp)
 target_link_libraries(fake-dem-run PRIVATE hdf5::hdf5)
 
+# diagnose_fake_test.cpp: the discrepancy loop through the dem-sweep and dem-diagnose CLIs on the fake solver
+# (tag [diagnose][fake], about a minute on 2 cores).
 add_executable(calib_tests iso_test.cpp plot_golden_test.cpp ced_bounds_test.cpp sweep_test.cpp bounds_sweep_test.cpp
-  diagnose_test.cpp reliability_test.cpp)
+  diagnose_test.cpp diagnose_fake_test.cpp reliability_test.cpp)
 target_link_libraries(calib_tests PRIVATE dd_calib dd_test_main hdf5::hdf5)
 target_compile_definitions(calib_tests PRIVATE
-  FAKE_DEM_RUN="$<TARGET_FILE:fake-dem-run>" DEM_SWEEP="$<TARGET_FILE:dem-sweep>" DEM_ANGLES="$<TARGET_FILE:dem-angles>")
-add_dependencies(calib_tests fake-dem-run dem-sweep dem-angles)
+  FAKE_DEM_RUN="$<TARGET_FILE:fake-dem-run>" DEM_SWEEP="$<TARGET_FILE:dem-sweep>" DEM_ANGLES="$<TARGET_FILE:dem-angles>"
+  DEM_DIAGNOSE="$<TARGET_FILE:dem-diagnose>")
+add_dependencies(calib_tests fake-dem-run dem-sweep dem-angles dem-diagnose)
 catch_discover_tests(calib_tests EXTRA_ARGS --warn NoTests)
 
 # End-to-end sweep with the real dem-run and the real angles (tag [e2e], label e2e; about a minute on 2 cores).

@@ -336,3 +336,22 @@ TEST_CASE("diagnosis file: [[out_of_family]] entries parse, and bad ones name th
   CHECK_THAT(error_of([&] { read_diagnose_config(write(d / "arr.toml", "out_of_family = 3\n" + head)); }),
              Catch::Contains("arr.toml") && Catch::Contains("line 1") && Catch::Contains("array of tables"));
 }
+
+TEST_CASE("diagnosis file: decision.confirm_sigma is noise or with_fit; the fake-solver file parses", "[diagnose]") {
+  const fs::path d = fresh("confirm_sigma");
+  write(d / "case.toml", "# not read by the parser\n");
+  const std::string cand = "\n[[candidate]]\nname = \"x\"\nkey = \"contact.y\"\nlevels = [1]\n";
+  CHECK_FALSE(read_diagnose_config(write(d / "dflt.toml", "base_case = \"case.toml\"\n" + cand)).confirm_sigma_with_fit);
+  CHECK(read_diagnose_config(write(d / "fit.toml", "base_case = \"case.toml\"\n[decision]\nconfirm_sigma = \"with_fit\"\n" +
+                                                       cand))
+            .confirm_sigma_with_fit);
+  const auto bad = write(d / "bad.toml", "base_case = \"case.toml\"\n[decision]\nconfirm_sigma = \"fit\"\n" + cand);
+  CHECK_THAT(error_of([&] { read_diagnose_config(bad); }), Catch::Contains("bad.toml") && Catch::Contains("line 3") &&
+                                                               Catch::Contains("\"noise\" or \"with_fit\""));
+  const DiagnoseConfig fake =
+      read_diagnose_config(std::string(DD_SOURCE_DIR) + "/tests/calib/data/diagnose_fake/diagnose.toml");
+  CHECK(fake.confirm_sigma_with_fit);
+  REQUIRE(fake.candidates.size() == 2);
+  CHECK(fake.out_of_family.at(0).name == "wall_friction");
+  CHECK_FALSE(read_diagnose_config(std::string(DD_SOURCE_DIR) + "/data/diagnose/diagnose.toml").confirm_sigma_with_fit);
+}

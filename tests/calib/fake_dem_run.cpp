@@ -12,6 +12,18 @@
 //   mass_loss_kg = max(0.02, 10 s (g - 0.8 c / s) (1 + n)), flow_rate_kg_s = max(0.01, 20 s^1.5 (h - 0.8 a / s) (1 + n'))
 //   (arching below 1 kg), where n, n' are $FAKE_DEM_NOISE (relative sd, default 0) times standard normals drawn
 //   from a hash of every --set value: a replicate with another run.seed scatters, the same run repeats exactly.
+//   An absent contact.friction_pp or contact.rolling_friction is 0 (main() reads both first).
+//   Two further terms for the dem-diagnose tests (diagnose_fake_test.cpp), each 0 when its key is absent, so the
+//   model above is unchanged without them; with them the sums inside the max() become
+//     mass_loss_kg:   10 s (g - 0.8 c / s) - 6 k (0.6 / s)^2 - 3 f b
+//     flow_rate_kg_s: 20 s^1.5 (h - 0.8 a / s) + 6 f b
+//   - capillary-bridge candidate, k = the key ending capillary_surface_tension_n_m (N/m; absent: 0): bridges hold
+//     back the narrow openings most, and leave the flow rate alone. CED's mass term is the same at every opening
+//     and AED's acts on the flow rate only, so no candidate or base parameter has this shape over the slot width.
+//   - out-of-family term, f = walls.friction - 0.41 (absent: 0; 0.41 is data/cases/diagnose.toml's value) and
+//     b = exp(-((s - 0.8) / 0.08)^2): a bump at one slot width (0.12 m) that lowers the mass loss and raises the
+//     flow rate. Every other term is smooth and monotone in s, and lowers (or raises) both responses together, so
+//     no combination of base parameters, AED and capillary strength follows it.
 // $FAKE_DEM_PIDFILE=F: append this process's pid to F first. $FAKE_DEM_SLEEP_S=s: sleep s seconds before writing
 //   (the dem-sweep stop and lock tests); a SIGTERM meanwhile ends it with exit 5, as dem-run's checkpoint-and-stop.
 #include <hdf5.h>
@@ -85,8 +97,13 @@ CalibModel calib_model(const std::map<std::string, double>& set, double slot) {
   const double mu_pp = leaf(set, "friction_pp", 0.5), mu_r = leaf(set, "rolling_friction", 0.3);
   const double c = leaf(set, "ced_j_m3", 0) / 1e6, aed = leaf(set, "aed_j_m3", -1), a = aed < 0 ? c : aed / 1e6;
   const double g = 1.5 - mu_pp - 0.5 * mu_r, h = 1.2 - 0.2 * mu_pp - 0.6 * mu_r;
-  return {std::max(0.02, 10 * s * (g - 0.8 * c / s) * (1 + noise * normal_of(text, 1))),
-          std::max(0.01, 20 * std::pow(s, 1.5) * (h - 0.8 * a / s) * (1 + noise * normal_of(text, 2)))};
+  const double k = leaf(set, "capillary_surface_tension_n_m", 0);
+  const auto wf = set.find("walls.friction");
+  const double f = wf == set.end() ? 0 : wf->second - 0.41, b = std::exp(-std::pow((s - 0.8) / 0.08, 2));
+  const double mass = 10 * s * (g - 0.8 * c / s) - 6 * k * std::pow(0.6 / s, 2) - 3 * f * b;
+  const double rate = 20 * std::pow(s, 1.5) * (h - 0.8 * a / s) + 6 * f * b;
+  return {std::max(0.02, mass * (1 + noise * normal_of(text, 1))),
+          std::max(0.01, rate * (1 + noise * normal_of(text, 2)))};
 }
 
 void dataset(hid_t g, const char* name, const std::vector<double>& v) {
