@@ -337,7 +337,7 @@ TEST_CASE("diagnosis file: [[out_of_family]] entries parse, and bad ones name th
              Catch::Contains("arr.toml") && Catch::Contains("line 1") && Catch::Contains("array of tables"));
 }
 
-TEST_CASE("diagnosis file: decision.confirm_sigma is noise or with_fit; the fake-solver file parses", "[diagnose]") {
+TEST_CASE("diagnosis file: decision.confirm_sigma is noise or with_fit and the fake-solver file parses", "[diagnose]") {
   const fs::path d = fresh("confirm_sigma");
   write(d / "case.toml", "# not read by the parser\n");
   const std::string cand = "\n[[candidate]]\nname = \"x\"\nkey = \"contact.y\"\nlevels = [1]\n";
