@@ -218,10 +218,6 @@ class Runner {
     return false;
   }
 
-  /// The stop criterion at a load-cell sample (docs/case-file.md, "End of the run"): the particles' translational
-  /// kinetic energy per mass has stayed below stop.ke_per_mass_j_kg at every sample for stop.hold_time_s, and the
-  /// upper box lost less than stop.mass_rate_fraction_per_s of its initial mass per second over that time. A window
-  /// whose mass rate is too high starts again from this sample.
   /// Whether this sample evaluates the stop criterion: always when it ends the run; with
   /// snapshot_when_discharged only until it first holds (its snapshot, kept in the checkpoint, says so).
   bool watch_discharge() const {
@@ -232,6 +228,10 @@ class Runner {
     return true;
   }
 
+  /// The stop criterion at a load-cell sample (docs/case-file.md, "End of the run"): the particles' translational
+  /// kinetic energy per mass has stayed below stop.ke_per_mass_j_kg at every sample for stop.hold_time_s, and the
+  /// upper box lost less than stop.mass_rate_fraction_per_s of its initial mass per second over that time. A window
+  /// whose mass rate is too high starts again from this sample.
   bool discharge_ended(double t) {
     const auto& sp = c_.stop;
     // Translational only: no rolling model resists spin about a contact normal, so a few particles lying alone or
