@@ -147,7 +147,10 @@ def freeze(rows, config_path, out_path):
         moved = os.path.relpath(os.path.join(os.path.dirname(os.path.abspath(config_path)), base),
                                 os.path.dirname(os.path.abspath(out_path)))
         text = re.sub(r'(?m)^base_case\s*=.*$', f'base_case = "{moved}"', text, count=1)
-    seeds = ", ".join(f"{r['kind']} {r['seed']}" for r in calls)
+    by_kind = {}
+    for r in calls:
+        by_kind.setdefault(r["kind"], []).append(int(r["seed"]))
+    seeds = ", ".join(f"{k} seeds {min(v)}-{max(v)} ({len(v)})" for k, v in by_kind.items())
     for key, value in (("min_base_error", mbe), ("min_abs_gain", ab), ("min_rel_gain", rel)):
         text, n = re.subn(rf"(?m)^{key}\s*=.*$", f"{key} = {value}   # frozen: see the head of this file", text,
                           count=1)
