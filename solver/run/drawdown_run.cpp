@@ -89,7 +89,7 @@ class Runner {
       load_checkpoint();
       resumed = true;
       res_.resumed_from_time_s = sim_->time_s();
-      for (const auto& s : res_.snapshots)  // its wall time was the earlier session's, not kept
+      for (const auto& s : res_.snapshots)  // its wall time was an earlier start's, not kept
         if (s.label == "discharge_ended") res_.discharge_ended_time_s = s.time_s;
     } else {
       start_fresh();

@@ -59,7 +59,7 @@ struct RunResult {
   /// Why the run ended: "flow_time" (time.flow_time_s after the opening) or "discharge_ended" (stop.*).
   std::string stop_reason;
   /// Where the stop criterion first held (stop.snapshot_when_discharged or a stopped run): time after the start,
-  /// s, and the wall time of the run up to then, s (this session's part of it on a resumed run); -1 if never.
+  /// s, and the wall time of the run up to then, s (this start's part of it on a resumed run); -1 if never.
   double discharge_ended_time_s = -1.0;
   double discharge_ended_wall_s = -1.0;
   LoadCellSeries loadcell;
