@@ -37,7 +37,9 @@ running() { [ -f "$PIDFILE" ] && kill -0 "$(cat "$PIDFILE")" 2> /dev/null; }
 # mean of the two sides, or empty.
 region_angle() {  # run-file region column [snapshot]
   local snap=${4:-} out="$CAMPAIGN_DIR/$(basename "$1" .h5).angles_$2${4:+_$4}.csv"
-  "$BUILD/dem-angles" "$1" --depth-region "$2" ${snap:+--snapshot "$snap"} --csv "$out" > /dev/null 2>> "$LOG" || true
+  # Once per run file, region and snapshot: each of its angles reads the same table.
+  [ "${out%.csv}_by_opening.csv" -nt "$1" ] ||
+    "$BUILD/dem-angles" "$1" --depth-region "$2" ${snap:+--snapshot "$snap"} --csv "$out" > /dev/null 2>> "$LOG" || true
   /usr/bin/python3 -c 'import csv, sys
 try: print(next(csv.DictReader(open(sys.argv[1])))[sys.argv[2]])
 except (OSError, StopIteration, KeyError): print("")' "${out%.csv}_by_opening.csv" "$3"
@@ -130,7 +132,7 @@ run_all() {
     # A run resumes on the thread count it started with (results are reproducible per count).
     local threads_file="$CAMPAIGN_DIR/$name.threads"
     [ -f "$threads_file" ] && [ -f "$h5.ckpt" ] || echo "$THREADS" > "$threads_file"
-    # A start that was killed outright (the session's end) logged no wall time: count it up to its last
+    # A start that was killed outright (the machine or its job ended) logged no wall time: count it up to its last
     # checkpoint, the work this start resumes from.
     local started_file="$CAMPAIGN_DIR/$name.started_at"
     if [ -f "$started_file" ] && [ -f "$h5.ckpt" ]; then

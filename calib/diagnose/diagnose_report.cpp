@@ -274,7 +274,6 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
      << ",\n  \"base\": {\"optimum\": " << params_json(d.optimum) << ", \"params\": " << params_json(d.base_all.params)
      << ", \"heldout_error\": "
      << json_num(d.base_heldout_error) << ", \"confirmed_error\": " << json_num(d.base_confirmed_error)
-
      << ", \"confirm_scatter\": " << params_json(d.base_confirm_scatter) << "},\n  \"confirm_scatter_mode\": "
      << json_quote(d.confirm_own_scatter ? "own_runs" : "base_optimum")
      << ",\n  \"confirm_sigma\": " << json_quote(d.confirm_sigma_with_fit ? "with_fit" : "noise")
