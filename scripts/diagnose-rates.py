@@ -175,4 +175,10 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except BrokenPipeError:  # the reader (e.g. head) stopped early
+        pass
+    except (OSError, KeyError, ValueError, tomllib.TOMLDecodeError) as e:
+        sys.exit(f"diagnose-rates.py: {e.__class__.__name__}: {e} (a table written by diagnose-id-rate.sh and a "
+                 "diagnosis file are needed)")

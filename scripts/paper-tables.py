@@ -118,4 +118,9 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except BrokenPipeError:  # the reader (e.g. head) stopped early
+        pass
+    except (OSError, KeyError, ValueError) as e:
+        sys.exit(f"paper-tables.py: {e.__class__.__name__}: {e} (a results table of scripts/paper-campaign.sh is needed)")
