@@ -99,11 +99,16 @@ int main(int argc, char** argv) {
   app.add_option("--fit-range", co.fit_range, "fitted part of the heap/crater height, fractions LO,HI")->capture_default_str();
   app.add_option("--depth-region", co.depth_region,
                  "particles: all | front (the layer at the Perspex, as the camera sees it) | bulk (away from both "
-                 "walls)")->capture_default_str();
+                 "walls) | front_bed (the bed behind a layer held on the Perspex)")->capture_default_str();
   app.add_option("--front-depth", mo.bands.front_depth_diameters,
                  "front region: depth from the front wall, particle diameters")->capture_default_str();
   app.add_option("--wall-gap", mo.bands.wall_gap_diameters,
-                 "bulk region: distance kept from the front and back walls, particle diameters")->capture_default_str();
+                 "bulk region: distance kept from the front and back walls (bulk, front_bed: and the side walls), "
+                 "particle diameters")->capture_default_str();
+  app.add_option("--front-skip", mo.bands.front_skip_diameters,
+                 "front_bed region: depth at the front wall left out, particle diameters")->capture_default_str();
+  app.add_option("--front-bed-depth", mo.bands.front_bed_depth_diameters,
+                 "front_bed region: depth read behind the skipped layer, particle diameters")->capture_default_str();
   app.add_option("--opening-mm", co.opening_mm, "slot width in mm (photos; default from the file name '<N>mm', "
                  "the calibration's [apparatus] or the case)");
   app.add_option("--mode", mode, "drawdown | drum | roi")->capture_default_str()->check(CLI::IsMember({"drawdown", "drum", "roi"}));

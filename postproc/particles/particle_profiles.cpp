@@ -136,17 +136,26 @@ void BandOptions::validate() const {
     bad << "slice_thickness_diameters = " << slice_thickness_diameters << " must be > 0";
   else if (!(front_depth_diameters > 0.0)) bad << "front_depth_diameters = " << front_depth_diameters << " must be > 0";
   else if (!(wall_gap_diameters >= 0.0)) bad << "wall_gap_diameters = " << wall_gap_diameters << " must be >= 0";
+  else if (!(front_skip_diameters >= 0.0)) bad << "front_skip_diameters = " << front_skip_diameters << " must be >= 0";
+  else if (!(front_bed_depth_diameters > 0.0))
+    bad << "front_bed_depth_diameters = " << front_bed_depth_diameters << " must be > 0";
   if (!bad.str().empty()) throw InputError("options", bad.str());
 }
 
 const char* to_string(DepthRegion r) {
-  return r == DepthRegion::front ? "front" : r == DepthRegion::bulk ? "bulk" : "all";
+  switch (r) {
+    case DepthRegion::front: return "front";
+    case DepthRegion::bulk: return "bulk";
+    case DepthRegion::front_bed: return "front_bed";
+    case DepthRegion::all: break;
+  }
+  return "all";
 }
 
 DepthRegion parse_depth_region(const std::string& text, const std::string& what) {
-  for (DepthRegion r : {DepthRegion::all, DepthRegion::front, DepthRegion::bulk})
+  for (DepthRegion r : {DepthRegion::all, DepthRegion::front, DepthRegion::bulk, DepthRegion::front_bed})
     if (text == to_string(r)) return r;
-  throw InputError(what, "depth region \"" + text + "\" is not one of \"all\", \"front\", \"bulk\"");
+  throw InputError(what, "depth region \"" + text + "\" is not one of \"all\", \"front\", \"bulk\", \"front_bed\"");
 }
 
 namespace {
@@ -161,6 +170,9 @@ void depth_range(const BandOptions& opt, double hd, double d, const std::string&
   } else if (opt.depth_region == DepthRegion::bulk) {
     y0 = -hd + opt.wall_gap_diameters * d;
     y1 = hd - opt.wall_gap_diameters * d;
+  } else if (opt.depth_region == DepthRegion::front_bed) {
+    y0 = -hd + opt.front_skip_diameters * d;
+    y1 = std::min(hd, y0 + opt.front_bed_depth_diameters * d);
   }
   if (!(y1 > y0))
     throw InputError(source, "depth region \"" + std::string(to_string(opt.depth_region)) + "\" leaves no depth of a " +
@@ -198,12 +210,13 @@ DrawdownProfiles profiles_from_particles(const Particles& p, const ApparatusGeom
   double uy0, uy1, ly0, ly1;  // the depth each box's profiles read
   depth_range(opt, hd, d, p.source, uy0, uy1);
   depth_range(opt, ld, d, p.source, ly0, ly1);
-  // The bulk keeps away from the side walls too: adhesion holds a layer on them as well, which a crater fit
-  // would otherwise follow up the wall.
-  const double side_gap = opt.depth_region == DepthRegion::bulk ? opt.wall_gap_diameters * d : 0.0;
-  // The bulk of the upper box is its bed: the region's particles connected to its floor.
+  // The bulk and the front bed keep away from the side walls too: adhesion holds a layer on them as well, which a
+  // crater fit would otherwise follow up the wall.
+  const bool bed_only = opt.depth_region == DepthRegion::bulk || opt.depth_region == DepthRegion::front_bed;
+  const double side_gap = bed_only ? opt.wall_gap_diameters * d : 0.0;
+  // Their upper box is its bed: the region's particles connected to its floor.
   std::vector<char> upper_bed;
-  if (opt.depth_region == DepthRegion::bulk) {
+  if (bed_only) {
     std::vector<char> in_region(p.size(), 0);
     double r_max = 0;
     for (std::size_t i = 0; i < p.size(); ++i) {

@@ -15,8 +15,11 @@ namespace dd::postproc {
 ///   crater and heap through it;
 /// - bulk: only particles farther than `wall_gap_diameters` from the front, back and side walls, leaving out the
 ///   layer that wall adhesion can hold on them; in the upper box only those of them connected to its floor
-///   through touching particles (the bed, without clusters that hang from a wall or still fall).
-enum class DepthRegion { all, front, bulk };
+///   through touching particles (the bed, without clusters that hang from a wall or still fall);
+/// - front_bed: the bed that the camera sees through the gaps of a layer adhesion holds on the Perspex: centres
+///   between `front_skip_diameters` and `front_skip_diameters + front_bed_depth_diameters` from the front wall,
+///   kept away from the side walls and connected to the floor as in the bulk.
+enum class DepthRegion { all, front, bulk, front_bed };
 
 struct BandOptions {
   double band_width_diameters = 1.0;      ///< band width across x (or z for crater walls), particle diameters
@@ -25,10 +28,12 @@ struct BandOptions {
   DepthRegion depth_region = DepthRegion::all;
   double front_depth_diameters = 1.0;     ///< front: centres within this of the front wall, particle diameters
   double wall_gap_diameters = 2.0;        ///< bulk: centres farther than this from every wall, particle diameters
+  double front_skip_diameters = 1.0;      ///< front_bed: depth at the front wall left out (the adhered layer), diameters
+  double front_bed_depth_diameters = 3.0; ///< front_bed: depth read behind the skipped layer, particle diameters
   void validate() const;                  ///< throws InputError naming the bad value
 };
 
-/// "all", "front", "bulk"; parse_depth_region throws InputError naming `what` and the allowed values.
+/// "all", "front", "bulk", "front_bed"; parse_depth_region throws InputError naming `what` and the allowed values.
 const char* to_string(DepthRegion r);
 DepthRegion parse_depth_region(const std::string& text, const std::string& what);
 

@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <random>
 
 #include "postproc/drawdown/drawdown_fit.hpp"
 #include "postproc/errors.hpp"
@@ -123,6 +124,57 @@ TEST_CASE("depth regions: the front view reads the layer at the front wall, the 
   CHECK(std::abs(shear_mean(with_cluster, g, DepthRegion::all) - shear_mean(p, g, DepthRegion::all)) > 1.0);
   // Every slice at once: the slices at the walls take the layers' innermost edge, which steepens the mean.
   CHECK(shear_mean(p, g, DepthRegion::all) > 76.5);
+}
+
+TEST_CASE("depth regions: the front bed reads the crater behind a sparse layer held on the Perspex",
+          "[postproc][particles]") {
+  // As in the full-size runs at AED = CED: a monolayer covering about 45 % of the front wall over the whole fill
+  // height (random non-overlapping spheres touching the wall) in front of a bed whose crater walls stand at 70 deg.
+  const double r = 0.003, d = 2 * r;
+  SyntheticScene bed;
+  bed.shear_left_deg = bed.shear_right_deg = 70.0;
+  const dd::ApparatusGeometry& g = bed.geometry;
+  const double hd = 0.5 * g.upper_depth_m, hw = 0.5 * g.upper_width_m, fill = 0.3;
+  const Particles bed_only = depth_part(synthetic_heap(bed, r, 21), -hd + d, 1.0);
+  Particles p = bed_only;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> ux(-hw + r, hw - r), uz(r, fill);
+  std::vector<Eigen::Vector2d> layer;
+  const std::size_t wanted = static_cast<std::size_t>(0.45 * 2 * hw * fill / (M_PI * r * r));
+  for (int tries = 0; layer.size() < wanted && tries < 200000; ++tries) {
+    const Eigen::Vector2d c(ux(rng), uz(rng));
+    bool free = true;
+    for (const auto& o : layer) free = free && (o - c).squaredNorm() >= d * d;
+    if (free) layer.push_back(c);
+  }
+  REQUIRE(layer.size() == wanted);
+  for (const auto& c : layer) {
+    p.position_m.emplace_back(c.x(), -hd + r, c.y());
+    p.radius_m.push_back(r);
+  }
+  p.source = "synthetic";
+  // The front view takes the layer's innermost edge: no crater wall at 70 deg.
+  BandOptions front;
+  front.depth_region = DepthRegion::front;
+  const DrawdownAngles seen = fit_drawdown(profiles_from_particles(p, g, front), g, FitOptions{});
+  for (Side s : {Side::left, Side::right}) {
+    const double a = seen.get(Quantity::shear, s).angle_deg;
+    CHECK((std::isnan(a) || std::abs(a - 70.0) > 5.0));
+  }
+  // Behind the layer (1 to 4 diameters from the wall) the bed's crater: the layer changes nothing there, and the
+  // one slice read has the scatter of a single slice (69.2-72.2 deg over synthetic seeds 21-30 without the layer).
+  Particles bed_named = bed_only;
+  bed_named.source = "synthetic";
+  CHECK(shear_mean(p, g, DepthRegion::front_bed) == Approx(shear_mean(bed_named, g, DepthRegion::front_bed)).margin(1e-9));
+  CHECK(shear_mean(p, g, DepthRegion::front_bed) == Approx(70.0).margin(2.5));
+  CHECK(shear_mean(p, g, DepthRegion::bulk) == Approx(70.0).margin(1.0));
+  CHECK(parse_depth_region("front_bed", "--depth-region") == DepthRegion::front_bed);
+  BandOptions b;
+  b.front_bed_depth_diameters = 0;
+  CHECK_THROWS_WITH(b.validate(), Catch::Contains("front_bed_depth_diameters"));
+  b.front_bed_depth_diameters = 3;
+  b.front_skip_diameters = -1;
+  CHECK_THROWS_WITH(b.validate(), Catch::Contains("front_skip_diameters"));
 }
 
 TEST_CASE("depth regions: names parse, a bad name and a gap wider than the box are rejected", "[postproc][particles]") {
