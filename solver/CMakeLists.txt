@@ -10,6 +10,7 @@ add_library(dd_solver
   io/liggghts_import.cpp
   io/run_file.cpp
   run/drawdown_run.cpp
+  run/fill_compaction.cpp
   run/setup.cpp
   sim/insertion.cpp
   sim/neighbor_list.cpp

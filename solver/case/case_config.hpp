@@ -83,6 +83,8 @@ struct FillSpec {
   double settle_min_time_s = 0.1;
   double settle_max_time_s = 1.0;
   std::string packing_file;             ///< reuse a saved settled packing instead of filling
+  std::string compaction = "none";      ///< "none" | "cohesionless": settle first without cohesion
+  double compaction_friction_factor = 0.0;  ///< cohesionless compaction: friction coefficients times this
 };
 
 struct TimeSpec {

@@ -259,6 +259,8 @@ CaseConfig build_config(toml::table& t) {
   f.settle_min_time_s = num(t, "fill.settle_min_time_s");
   f.settle_max_time_s = num(t, "fill.settle_max_time_s");
   f.packing_file = str(t, "fill.packing_file");
+  f.compaction = str(t, "fill.compaction");
+  f.compaction_friction_factor = num(t, "fill.compaction_friction_factor");
   c.time.rayleigh_fraction = num(t, "time.rayleigh_fraction");
   c.time.dt_s = num(t, "time.dt_s");
   c.time.flow_time_s = num(t, "time.flow_time_s");
@@ -301,6 +303,9 @@ void cross_check(const CaseConfig& c, const std::string& file, std::vector<std::
   if (a.slot_width_m >= a.upper_width_m) err("apparatus.slot_width_m must be smaller than apparatus.upper_width_m");
   if (a.fill_height_m > a.upper_height_m) err("apparatus.fill_height_m must not exceed apparatus.upper_height_m");
   if (a.lower_width_m < a.slot_width_m) err("apparatus.lower_width_m must be at least apparatus.slot_width_m");
+  if (c.fill.compaction != "none" && !c.fill.packing_file.empty())
+    err("fill.compaction = \"" + c.fill.compaction + "\" compacts a new fill; a fill.packing_file is settled already: "
+        "set one of them");
   if (c.fill.settle_max_time_s < c.fill.settle_min_time_s)
     err("fill.settle_max_time_s must be at least fill.settle_min_time_s");
   const auto& k = c.contact;

@@ -126,6 +126,13 @@ std::vector<KeySpec> build() {
           "longest settling time, s; the flaps open then even if not settled (recorded)", true),
       opt("fill.packing_file", KeyKind::kString, "\"\"", -kInf, kInf,
           "settled packing saved by --save-packing, reused instead of filling (docs/case-file.md)"),
+      choice("fill.compaction", false, "\"none\"", {"none", "cohesionless"},
+             "none: the fill settles under the case's own laws; cohesionless: it settles first without cohesion and "
+             "adhesion, its friction coefficients times fill.compaction_friction_factor, then rests under the case's "
+             "laws (docs/case-file.md)"),
+      opt("fill.compaction_friction_factor", KeyKind::kDouble, "0", 0, 1,
+          "cohesionless compaction: sliding and rolling friction (particles and walls) times this; 0: frictionless, "
+          "the densest bed; 1: the case's friction"),
 
       opt("time.rayleigh_fraction", KeyKind::kDouble, "0.15", 0, 1, "time step as a fraction of the Rayleigh time", true),
       opt("time.dt_s", KeyKind::kDouble, "0.0", 0, 1, "explicit time step, s; 0 = from rayleigh_fraction"),

@@ -72,6 +72,10 @@ std::string run_file_image(const CaseConfig& c, const RunResult& r) {
       h5::write_attr(m, "particle_count", r.particle_count);
       h5::write_attr(m, "settled", std::int64_t{r.settled ? 1 : 0});
       h5::write_attr(m, "settled_bed_height_m", r.settled_bed_height_m);
+      h5::write_attr(m, "fill_compaction", c.fill.compaction);
+      h5::write_attr(m, "fill_compaction_time_s", r.compaction_time_s);
+      h5::write_attr(m, "fill_compaction_steps", r.compaction_steps);
+      h5::write_attr(m, "fill_compaction_calm", std::int64_t{r.compaction_calm ? 1 : 0});
       h5::write_attr(m, "max_rotational_ke_settled_j", r.max_rotational_ke_settled_j);
       h5::write_attr(m, "resumed_from", r.resumed_from_time_s);
     }

@@ -17,6 +17,7 @@
 #include "solver/io/binary_stream.hpp"
 #include "solver/io/run_file.hpp"
 #include "solver/io/safe_file.hpp"
+#include "solver/run/fill_compaction.hpp"
 #include "solver/run/setup.hpp"
 #include "solver/sim/insertion.hpp"
 
@@ -40,6 +41,9 @@ struct DriverState {
   double settled_bed_height = 0.0;
   double quiet_since_t = -1.0;   ///< since when the stop's quiet conditions hold (-1: they do not)
   double quiet_since_mass = 0.0; ///< upper box mass then, kg
+  double compaction_time_s = -1.0;    ///< fill.compaction's simulated time before t = 0 (-1: none)
+  std::int64_t compaction_steps = 0;
+  std::int32_t compaction_calm = 0;   ///< its kinetic-energy criterion held
 };
 
 void save_snapshot(io::BinaryWriter& w, const Snapshot& s) {
@@ -147,6 +151,16 @@ class Runner {
       st_.fill_top = ins.top_z_m;
     }
     walls_ = apparatus_walls(c_, st_.fill_top);
+    if (compaction_requested(c_.fill.compaction)) {
+      if (o_.progress)
+        std::fprintf(stderr, "dem-run: compacting the fill without cohesion, friction x %g\n",
+                     c_.fill.compaction_friction_factor);
+      CompactionResult packed = compact_fill(c_, particles, walls_, ts_, o_.threads);
+      particles = std::move(packed.particles);
+      st_.compaction_time_s = packed.time_s;
+      st_.compaction_steps = packed.steps;
+      st_.compaction_calm = packed.calm ? 1 : 0;
+    }
     sim_ = std::make_unique<Simulation>(make_setup(c_, walls_, ts_, o_.threads), std::move(particles));
     st_.next_checkpoint_t = c_.output.checkpoint_interval_s;
   }
@@ -377,6 +391,9 @@ class Runner {
     res_.settled = st_.settled != 0;
     res_.flap_open_time_s = st_.t_open;
     res_.settled_bed_height_m = st_.settled_bed_height;
+    res_.compaction_time_s = st_.compaction_time_s;
+    res_.compaction_steps = st_.compaction_steps;
+    res_.compaction_calm = st_.compaction_calm != 0;
     res_.end_time_s = sim_->time_s();
     res_.steps = sim_->step_count();
     res_.particle_count = static_cast<std::int64_t>(sim_->particles().size());

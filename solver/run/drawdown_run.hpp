@@ -43,6 +43,9 @@ struct RunResult {
   bool settled = false;           ///< the kinetic-energy criterion was met before the flaps opened
   double flap_open_time_s = 0.0;
   double settled_bed_height_m = 0.0;  ///< mean of the highest particle tops over the width
+  double compaction_time_s = -1.0;    ///< fill.compaction = "cohesionless": its simulated time, s; -1 without
+  std::int64_t compaction_steps = 0;
+  bool compaction_calm = false;       ///< its kinetic-energy criterion held (else it ran to settle_max_time_s)
   double end_time_s = 0.0;
   std::int64_t steps = 0;
   std::int64_t particle_count = 0;

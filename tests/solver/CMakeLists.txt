@@ -8,6 +8,7 @@ add_executable(solver_tests
   contact_memory_test.cpp
   drawdown_test.cpp
   end_of_discharge_test.cpp
+  fill_compaction_test.cpp
   energy_test.cpp
   guards_test.cpp
   hertz_impact_test.cpp
