@@ -23,7 +23,7 @@ verb=${1:-status}
 PLAN=${2:-$ROOT/scripts/paper-campaign.plan}
 PIDFILE=$CAMPAIGN_DIR/campaign.pid
 LOG=$CAMPAIGN_DIR/campaign.log
-HEADER="name,case,overrides,seed,threads,commit,status,stop_reason,flow_state,mass_initial_kg,mass_loss_kg,shear_deg,aor_deg,flow_time_s,steps,particles,wall_s,finished_utc,shear_front_deg,shear_bulk_deg,ended_flow_time_s,ended_wall_s,ended_mass_loss_kg,ended_shear_deg,ended_aor_deg,ended_shear_bulk_deg,bed_height_m,shear_front_bed_deg"
+HEADER="name,case,overrides,seed,threads,commit,status,stop_reason,flow_state,mass_initial_kg,mass_loss_kg,shear_deg,aor_deg,flow_time_s,steps,particles,wall_s,finished_utc,shear_front_deg,shear_bulk_deg,ended_flow_time_s,ended_wall_s,ended_mass_loss_kg,ended_shear_deg,ended_aor_deg,ended_shear_bulk_deg,bed_height_m,shear_front_bed_deg,fill"
 
 [ -f "$PLAN" ] || { echo "plan file not found: $PLAN" >&2; exit 2; }
 mkdir -p "$CAMPAIGN_DIR"
@@ -78,10 +78,21 @@ record() {  # name case overrides run-file wall-seconds -> one row appended to R
   local shear_front shear_bulk
   shear_front=$(region_angle "$h5" front shear_deg_mean)
   shear_bulk=$(region_angle "$h5" bulk shear_deg_mean)
-  local shear_front_bed bed_height
+  local shear_front_bed bed_fill bed_height fill
   shear_front_bed=$(region_angle "$h5" front_bed shear_deg_mean)
-  bed_height=$(/usr/bin/python3 -c 'import sys, h5py
-print("%.4f" % float(h5py.File(sys.argv[1], "r")["metadata"].attrs["settled_bed_height_m"]))' "$h5" 2>> "$LOG" || true)
+  # The bed when the flaps opened, and the fill protocol of the case as run (its /case toml): "none" or
+  # "cohesionless xFACTOR" (docs/case-file.md, "Filling").
+  bed_fill=$(/usr/bin/python3 - "$h5" 2>> "$LOG" <<'EOF'
+import sys, tomllib, h5py
+with h5py.File(sys.argv[1], "r") as f:
+    toml = f["case"].attrs["toml"]
+    fill = tomllib.loads(toml.decode() if isinstance(toml, bytes) else str(toml)).get("fill", {})
+    mode = fill.get("compaction", "none")
+    label = mode if mode == "none" else "%s x%g" % (mode, fill.get("compaction_friction_factor", 0.0))
+    print("%.4f,%s" % (float(f["metadata"].attrs["settled_bed_height_m"]), label))
+EOF
+) || bed_fill=","
+  IFS=, read -r bed_height fill <<< "$bed_fill"
   local ended
   ended=$(ended_fields "$h5" "$(head -n -1 "$CAMPAIGN_DIR/$name.wall_s" 2> /dev/null | awk '{s += $1} END {print s + 0}')")
   local row
@@ -112,7 +123,7 @@ EOF
     pad=$(printf ',%.0s' $(seq $((want - have))))
     sed -i -e "1s/.*/$HEADER/" -e "2,\$s/\$/$pad/" "$RESULTS"
   fi
-  echo "$name,$(basename "$case"),${ov// /;},$seed,$threads,$(git -C "$ROOT" rev-parse --short HEAD),$status,$stop,$flow,$mi,$ml,$shear,$aor,$ft,$steps,$n,$wall,$(date -u +%FT%TZ),$shear_front,$shear_bulk,$ended,$bed_height,$shear_front_bed" >> "$RESULTS"
+  echo "$name,$(basename "$case"),${ov// /;},$seed,$threads,$(git -C "$ROOT" rev-parse --short HEAD),$status,$stop,$flow,$mi,$ml,$shear,$aor,$ft,$steps,$n,$wall,$(date -u +%FT%TZ),$shear_front,$shear_bulk,$ended,$bed_height,$shear_front_bed,$fill" >> "$RESULTS"
   if [ "$COMMIT_RESULTS" = 1 ]; then
     git -C "$ROOT" add "$RESULTS" &&
       git -C "$ROOT" commit -q -m "data/paper: campaign run $name finished (paper-campaign.sh)" -- "$RESULTS" ||

@@ -1,11 +1,14 @@
 #!/usr/bin/env python3
 """Tables of docs/paper-case.md from the campaign's results (data/paper/campaign_results.csv, written by
-scripts/paper-campaign.sh): the full rig against the paper's Tables 2 and 3, the mid rig beside the full one at
-the paper's best fit, and the end-of-discharge stop against runs to 6 s. Prints markdown on stdout.
+scripts/paper-campaign.sh): the mid rig by fill, the full rig against the paper's Tables 2 and 3, the mid rig
+beside the full one at the paper's best fit, and the end-of-discharge stop against runs to 6 s. Prints markdown
+on stdout.
 
 Usage: scripts/paper-tables.py [RESULTS_CSV]
-Only runs at the paper's best fit (no override of the contact or wall parameters) that went on until their
-discharge ended or to 6 s enter the first two tables; screening runs (1.5 s) and candidates do not.
+The fill (docs/case-file.md, "Filling"): "loose" (settled under the case's laws) or "compacted xK" (fill.compaction
+with friction factor K); rows of different fills are never pooled. Only runs at the paper's best fit (no override
+of the contact, wall or particle parameters) that went on until their discharge ended or to 6 s enter the full
+and agreement tables; the fill table takes seed 1 and the 1.5 s screens at 90 mm too.
 """
 import csv
 import math
@@ -20,6 +23,9 @@ PAPER_SIM = {90: (0.43, None, 1.25), 120: (8.36, 77.49, 40.35), 150: (8.77, 83.0
 MASS_TOL_REL, ANGLE_TOL_DEG = 0.05, 3.0
 # Keys that change the material or the model: a row with any of them is not at the paper's best fit.
 MODEL_PREFIXES = ("contact.", "walls.", "particles.", "fill.", "apparatus.upper_width_m")
+
+
+FILL_KEYS = ("fill.compaction", "fill.compaction_friction_factor")
 
 
 def overrides(row):
@@ -37,11 +43,25 @@ def opening_mm(row):
     return int(round(1000 * float(overrides(row)["apparatus.slot_width_m"])))
 
 
-def at_best_fit_to_end(row):
+def fill_label(row):
+    """The fill as the campaign recorded it from the run file (column fill), else from the row's overrides (rows
+    from before that column, when the paper cases had no compaction of their own)."""
+    recorded = row.get("fill") or ""
+    if recorded:
+        return "loose" if recorded == "none" else recorded.replace("cohesionless", "compacted")
     ov = overrides(row)
-    if any(k.startswith(MODEL_PREFIXES) for k in ov):
-        return False
-    return num(ov.get("time.flow_time_s")) >= 6 and row["status"] == "ok"
+    if ov.get("fill.compaction", "none") == "none":
+        return "loose"
+    return "compacted x" + ov.get("fill.compaction_friction_factor", "0")
+
+
+def at_best_fit(row):
+    ov = overrides(row)
+    return row["status"] == "ok" and not any(k.startswith(MODEL_PREFIXES) and k not in FILL_KEYS for k in ov)
+
+
+def at_best_fit_to_end(row):
+    return at_best_fit(row) and num(overrides(row).get("time.flow_time_s")) >= 6
 
 
 def fmt(x, digits=2):
@@ -61,25 +81,50 @@ def shear(row):
     return b if not math.isnan(b) else num(row["shear_deg"])
 
 
+def outcome(row):
+    """A run in a few words: arches or flows, the mass lost, and how long it flowed."""
+    state = "arches" if row["flow_state"] == "arching" else "flows"
+    ended = "ended" if row["stop_reason"] == "discharge_ended" else "in"
+    return f"{state}: {fmt(num(row['mass_loss_kg']))} kg, {ended} {fmt(num(row['flow_time_s']), 2)} s"
+
+
+def fill_table(rows):
+    """The mid rig at the paper's best fit, seed 1, by fill: the bed height and each opening's outcome."""
+    fills = sorted({fill_label(r) for r in rows}, key=lambda f: (f != "loose", f))
+    print("| fill | bed height at the opening, mm | 90 mm | 120 mm | 150 mm |")
+    print("|---|---|---|---|---|")
+    for f in fills:
+        mine = [r for r in rows if fill_label(r) == f]
+        beds = [1000 * num(r.get("bed_height_m")) for r in mine]
+        beds = [b for b in beds if not math.isnan(b)]
+        bed = "" if not beds else (f"{statistics.fmean(beds):.0f}" if max(beds) - min(beds) < 5
+                                   else f"{min(beds):.0f}-{max(beds):.0f}")
+        cells = []
+        for o in (90, 120, 150):
+            at = [r for r in mine if opening_mm(r) == o]
+            cells.append("; ".join(outcome(r) for r in at))
+        print(f"| {f} | {bed} | " + " | ".join(cells) + " |")
+
+
 def full_table(rows):
-    print("| opening | seed | mass loss kg | shear deg, bulk / front | AOR deg | ended after s | wall s |"
+    print("| opening | fill | seed | mass loss kg | shear deg, bulk / front | AOR deg | ended after s | wall s |"
           " paper's LIGGGHTS: mass / shear / AOR | experiment: mass / shear / AOR |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         o = opening_mm(r)
         ps, ex = PAPER_SIM[o], EXPERIMENT[o]
-        print(f"| {o} mm | {r['seed']} | {fmt(num(r['mass_loss_kg']))} ({r['flow_state']}) | "
+        print(f"| {o} mm | {fill_label(r)} | {r['seed']} | {fmt(num(r['mass_loss_kg']))} ({r['flow_state']}) | "
               f"{fmt(num(r['shear_bulk_deg']), 1)} / {fmt(num(r['shear_front_deg']), 1)} | {fmt(num(r['aor_deg']), 1)} | "
               f"{fmt(num(r['flow_time_s']), 1)} ({r['stop_reason']}) | {r['wall_s']} | "
               f"{ps[0]} / {ps[1] or 'n/a'} / {ps[2]} | {ex[0]} / {ex[1] or 'n/a'} / {ex[2]} |")
 
 
 def agreement_table(mid, full):
-    print("| opening | quantity | mid: mean +- sd (seeds) | full: mean +- sd (seeds) | mid - full | tolerance | within |")
-    print("|---|---|---|---|---|---|---|")
-    for o in sorted({opening_mm(r) for r in mid} | {opening_mm(r) for r in full}):
-        m = [r for r in mid if opening_mm(r) == o]
-        f = [r for r in full if opening_mm(r) == o]
+    print("| fill | opening | quantity | mid: mean +- sd (seeds) | full: mean +- sd (seeds) | mid - full | tolerance | within |")
+    print("|---|---|---|---|---|---|---|---|")
+    for fill, o in sorted({(fill_label(r), opening_mm(r)) for r in mid + full}):
+        m = [r for r in mid if opening_mm(r) == o and fill_label(r) == fill]
+        f = [r for r in full if opening_mm(r) == o and fill_label(r) == fill]
         for name, get, rel in (("mass loss kg", lambda r: num(r["mass_loss_kg"]), True),
                                ("shear deg (bulk)", shear, False), ("AOR deg", lambda r: num(r["aor_deg"]), False)):
             mm, ms, mn = mean_sd([get(r) for r in m])
@@ -87,7 +132,7 @@ def agreement_table(mid, full):
             diff = mm - fm
             tol = MASS_TOL_REL * fm if rel else ANGLE_TOL_DEG
             ok = "" if math.isnan(diff) else ("yes" if abs(diff) <= tol else "no")
-            print(f"| {o} mm | {name} | {fmt(mm)} +- {fmt(ms)} ({mn}) | {fmt(fm)} +- {fmt(fs)} ({fn}) | {fmt(diff)} | "
+            print(f"| {fill} | {o} mm | {name} | {fmt(mm)} +- {fmt(ms)} ({mn}) | {fmt(fm)} +- {fmt(fs)} ({fn}) | {fmt(diff)} | "
                   f"{'5 %' if rel else '3 deg'} | {ok} |")
 
 
@@ -109,6 +154,11 @@ def main():
     full = [r for r in rows if r["case"] == "paper.toml" and at_best_fit_to_end(r)]
     mid = [r for r in rows if r["case"] == "paper_mid.toml" and at_best_fit_to_end(r)]
     stops = [r for r in rows if r.get("ended_flow_time_s")]
+    fills = [r for r in rows if r["case"] == "paper_mid.toml" and at_best_fit(r) and r["seed"] == "1" and
+             (opening_mm(r) == 90 or num(overrides(r).get("time.flow_time_s")) >= 6)]
+    print("### The mid rig by fill, the paper's best fit, seed 1\n")
+    fill_table(fills)
+    print()
     print("### The full rig at the paper's best fit\n")
     full_table(full) if full else print("(no full-size run to the end of its discharge yet)")
     print("\n### The mid rig beside the full one, the paper's best fit\n")
