@@ -107,6 +107,11 @@ std::vector<LiggghtsSizeClass> liggghts_size_classes(const ParticleSpec& p, int 
 /// hysteresis. Refuse rather than export a different model.
 static void check_exportable(const CaseConfig& c) {
   const auto& k = c.contact;
+  // The deck would need a second settling phase with other contact laws; the compacted bed itself can go instead.
+  if (c.fill.compaction != "none")
+    throw ConfigError("--export-liggghts: fill.compaction = \"" + c.fill.compaction + "\" is not written into the "
+                      "deck; save the compacted bed with dem-run CASE --save-packing pack.h5 and export with "
+                      "--set fill.compaction=none --set fill.packing_file=pack.h5");
   if (k.cohesion_model == CohesionModel::kLuding)
     throw ConfigError("--export-liggghts: contact.cohesion_model = \"luding\" has no LIGGGHTS 3.8 equivalent; use "
                       "\"sjkr\", \"sjkr2\" or \"none\" to export");

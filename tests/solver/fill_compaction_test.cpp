@@ -5,6 +5,7 @@
 
 #include "solver/case/case_file.hpp"
 #include "solver/core/errors.hpp"
+#include "solver/io/liggghts_export.hpp"
 #include "solver/run/drawdown_run.hpp"
 #include "solver/run/fill_compaction.hpp"
 
@@ -83,4 +84,9 @@ TEST_CASE("fill compaction: a bad protocol name and a packing file beside it are
   CHECK_THROWS_WITH(small_case({"fill.compaction=cohesionless", "fill.packing_file=pack.h5"}),
                     Catch::Contains("fill.packing_file"));
   CHECK_THROWS_AS(compaction_requested("tamped"), ConfigError);
+}
+
+TEST_CASE("fill compaction: --export-liggghts refuses it and names the packing route", "[fill]") {
+  const CaseConfig c = small_case({"fill.compaction=cohesionless"});
+  CHECK_THROWS_WITH(io::liggghts_deck_input(c, io::LiggghtsExportOptions{}), Catch::Contains("--save-packing"));
 }
