@@ -155,7 +155,7 @@ class Runner {
       if (o_.progress)
         std::fprintf(stderr, "dem-run: compacting the fill without cohesion, friction x %g\n",
                      c_.fill.compaction_friction_factor);
-      CompactionResult packed = compact_fill(c_, particles, walls_, ts_, o_.threads);
+      CompactionResult packed = compact_fill(c_, particles, walls_, ts_, o_.threads, o_.progress);
       particles = std::move(packed.particles);
       st_.compaction_time_s = packed.time_s;
       st_.compaction_steps = packed.steps;

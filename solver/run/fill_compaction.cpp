@@ -1,5 +1,8 @@
 #include "solver/run/fill_compaction.hpp"
 
+#include <chrono>
+#include <cstdio>
+
 #include "solver/core/errors.hpp"
 #include "solver/sim/simulation.hpp"
 
@@ -35,11 +38,12 @@ bool compaction_requested(const std::string& name) {
 }
 
 CompactionResult compact_fill(const CaseConfig& c, const Particles& particles, const ApparatusWalls& walls,
-                              const TimeStepInfo& ts, int threads) {
+                              const TimeStepInfo& ts, int threads, bool progress) {
   const CaseConfig loose = compaction_case(c, c.fill.compaction_friction_factor);
   Simulation sim(make_setup(loose, walls, ts, threads), particles);
   const std::int64_t check = c.guards.check_interval_steps;
   CompactionResult out;
+  auto last_line = std::chrono::steady_clock::now();
   for (;;) {
     sim.run_steps(check, c.guards.max_overlap_fraction);
     if (sim.overlap_step() >= 0)
@@ -50,7 +54,13 @@ CompactionResult compact_fill(const CaseConfig& c, const Particles& particles, c
     const double ke = (sim.kinetic_energy_translational() + sim.kinetic_energy_rotational()) / sim.total_mass();
     out.calm = ke < c.fill.settle_ke_per_mass_j_kg && t >= c.fill.settle_min_time_s;
     if (out.calm || t >= c.fill.settle_max_time_s) break;
+    if (progress && std::chrono::steady_clock::now() - last_line > std::chrono::seconds(5)) {
+      last_line = std::chrono::steady_clock::now();
+      std::fprintf(stderr, "\rdem-run: compacting | t %.3f s of at most %.3f | KE/mass %.2e J/kg (settled below %.2e)  ",
+                   t, c.fill.settle_max_time_s, ke, c.fill.settle_ke_per_mass_j_kg);
+    }
   }
+  if (progress) std::fprintf(stderr, "\n");
   out.time_s = sim.time_s();
   out.steps = sim.step_count();
   // A new bed from the positions: at rest, with no wall springs from the compaction.

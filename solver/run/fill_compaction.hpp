@@ -29,9 +29,10 @@ struct CompactionResult {
 
 /// Settles `particles` with the flaps closed under compaction_case(c, fill.compaction_friction_factor) until
 /// (KE_trans + KE_rot) / mass < fill.settle_ke_per_mass_j_kg after fill.settle_min_time_s, or until
-/// fill.settle_max_time_s. Deterministic for a given case, particles and thread count.
+/// fill.settle_max_time_s. Deterministic for a given case, particles and thread count. With `progress`, a line on
+/// stderr every few seconds (simulated time and kinetic energy per mass against the criterion).
 CompactionResult compact_fill(const CaseConfig& c, const Particles& particles, const ApparatusWalls& walls,
-                              const TimeStepInfo& ts, int threads);
+                              const TimeStepInfo& ts, int threads, bool progress = false);
 
 /// Whether fill.compaction asks for a compaction: "none" (or empty) false, "cohesionless" true; ConfigError naming
 /// the key otherwise.
