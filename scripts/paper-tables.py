@@ -7,8 +7,8 @@ on stdout.
 Usage: scripts/paper-tables.py [RESULTS_CSV]
 The fill (docs/case-file.md, "Filling"): "loose" (settled under the case's laws) or "compacted xK" (fill.compaction
 with friction factor K); rows of different fills are never pooled. Only runs at the paper's best fit (no override
-of the contact, wall or particle parameters) that went on until their discharge ended or to 6 s enter the full
-and agreement tables; the fill table takes seed 1 and the 1.5 s screens at 90 mm too.
+of the contact, wall or particle parameters) whose discharge ended, or that ran to 6 s, enter the full and
+agreement tables; the fill table takes seed 1 and the 1.5 s screens at 90 mm too.
 """
 import csv
 import math
@@ -61,7 +61,9 @@ def at_best_fit(row):
 
 
 def at_best_fit_to_end(row):
-    return at_best_fit(row) and num(overrides(row).get("time.flow_time_s")) >= 6
+    """At the paper's best fit and complete: its discharge ended (whatever the cap), or it ran the paper's 6 s."""
+    complete = row["stop_reason"] == "discharge_ended" or num(overrides(row).get("time.flow_time_s")) >= 6
+    return at_best_fit(row) and complete
 
 
 def fmt(x, digits=2):
@@ -125,6 +127,11 @@ def agreement_table(mid, full):
     for fill, o in sorted({(fill_label(r), opening_mm(r)) for r in mid + full}):
         m = [r for r in mid if opening_mm(r) == o and fill_label(r) == fill]
         f = [r for r in full if opening_mm(r) == o and fill_label(r) == fill]
+        if not m or not f:  # only what both rigs have run
+            continue
+        states = lambda rows: "/".join(sorted({"arches" if r["flow_state"] == "arching" else "flows" for r in rows}))
+        same = "yes" if states(m) == states(f) and "/" not in states(m) else "no"
+        print(f"| {fill} | {o} mm | state | {states(m)} ({len(m)}) | {states(f)} ({len(f)}) | | the same | {same} |")
         for name, get, rel in (("mass loss kg", lambda r: num(r["mass_loss_kg"]), True),
                                ("shear deg (bulk)", shear, False), ("AOR deg", lambda r: num(r["aor_deg"]), False)):
             mm, ms, mn = mean_sd([get(r) for r in m])
