@@ -5,21 +5,15 @@
 
 #include "solver/case/case_file.hpp"
 #include "solver/run/drawdown_run.hpp"
+#include "tests/solver/small_case.hpp"
 
 using namespace dd;
 
+using test::small_case;
+
 namespace {
 
-CaseConfig small_case(std::vector<std::string> overrides) {
-  return load_case(std::string(DD_SOURCE_DIR) + "/data/cases/small.toml", overrides);
-}
-
-RunResult run(const CaseConfig& c) {
-  RunOptions o;
-  o.threads = 2;
-  o.progress = false;
-  return run_drawdown(c, o);
-}
+RunResult run(const CaseConfig& c) { return test::run_quiet(c); }
 
 }  // namespace
 

@@ -8,21 +8,15 @@
 #include "solver/io/liggghts_export.hpp"
 #include "solver/run/drawdown_run.hpp"
 #include "solver/run/fill_compaction.hpp"
+#include "tests/solver/small_case.hpp"
 
 using namespace dd;
 
+using test::small_case;
+
 namespace {
 
-CaseConfig small_case(std::vector<std::string> overrides) {
-  return load_case(std::string(DD_SOURCE_DIR) + "/data/cases/small.toml", overrides);
-}
-
-RunResult settle_only(const CaseConfig& c) {
-  RunOptions o;
-  o.threads = 2;
-  o.progress = false;
-  return run_drawdown(c, o);
-}
+RunResult settle_only(const CaseConfig& c) { return test::run_quiet(c); }
 
 }  // namespace
 
