@@ -214,7 +214,7 @@ DrawdownProfiles profiles_from_particles(const Particles& p, const ApparatusGeom
   // crater fit would otherwise follow up the wall.
   const bool bed_only = opt.depth_region == DepthRegion::bulk || opt.depth_region == DepthRegion::front_bed;
   const double side_gap = bed_only ? opt.wall_gap_diameters * d : 0.0;
-  // Their upper box is its bed: the region's particles connected to its floor.
+  // In the upper box both read the bed: the region's particles connected to its floor.
   std::vector<char> upper_bed;
   if (bed_only) {
     std::vector<char> in_region(p.size(), 0);
