@@ -1,14 +1,15 @@
 #!/usr/bin/env python3
 """Tables of docs/paper-case.md from the campaign's results (data/paper/campaign_results.csv, written by
-scripts/paper-campaign.sh): the mid rig by fill, the full rig against the paper's Tables 2 and 3, the mid rig
-beside the full one at the paper's best fit, and the end-of-discharge stop against runs to 6 s. Prints markdown
-on stdout.
+scripts/paper-campaign.sh): the mid rig by fill, both rigs with the 300 mm fill by CED, the full rig against the
+paper's Tables 2 and 3, the mid rig beside the full one, and the end-of-discharge stop against runs to 6 s. Prints
+markdown on stdout.
 
 Usage: scripts/paper-tables.py [RESULTS_CSV]
 The fill (docs/case-file.md, "Filling"): "loose" (settled under the case's laws) or "compacted xK" (fill.compaction
 with friction factor K); rows of different fills are never pooled. Only runs at the paper's best fit (no override
-of the contact, wall or particle parameters) whose discharge ended, or that ran to 6 s, enter the full and
-agreement tables; the fill table takes seed 1 and the 1.5 s screens at 90 mm too.
+of the contact, wall or particle parameters but CED = AED) whose discharge ended, or that ran to 6 s, enter the
+full and agreement tables; the fill table takes seed 1 and the 1.5 s screens at 90 mm too; the CED table takes
+every run of the 300 mm fill at CED = AED, screens included.
 """
 import csv
 import math
@@ -55,15 +56,30 @@ def fill_label(row):
     return "compacted x" + ov.get("fill.compaction_friction_factor", "0")
 
 
-def at_best_fit(row):
+PAPER_CED_J_M3 = 7e5
+CED_KEYS = ("contact.ced_j_m3", "walls.aed_j_m3")
+
+
+def ced_point(row):
+    """The CED (J/m3) of a run at the paper's best fit but for CED = AED, else None (another model change)."""
     ov = overrides(row)
-    return row["status"] == "ok" and not any(k.startswith(MODEL_PREFIXES) and k not in FILL_KEYS for k in ov)
+    if row["status"] != "ok" or any(k.startswith(MODEL_PREFIXES) and k not in FILL_KEYS + CED_KEYS for k in ov):
+        return None
+    ced, aed = num(ov.get(CED_KEYS[0], PAPER_CED_J_M3)), num(ov.get(CED_KEYS[1], ov.get(CED_KEYS[0], PAPER_CED_J_M3)))
+    return ced if ced == aed else None
+
+
+def at_best_fit(row):
+    return ced_point(row) == PAPER_CED_J_M3
+
+
+def complete(row):
+    """Its discharge ended (whatever the cap), or it ran the paper's 6 s."""
+    return row["stop_reason"] == "discharge_ended" or num(overrides(row).get("time.flow_time_s")) >= 6
 
 
 def at_best_fit_to_end(row):
-    """At the paper's best fit and complete: its discharge ended (whatever the cap), or it ran the paper's 6 s."""
-    complete = row["stop_reason"] == "discharge_ended" or num(overrides(row).get("time.flow_time_s")) >= 6
-    return at_best_fit(row) and complete
+    return at_best_fit(row) and complete(row)
 
 
 def fmt(x, digits=2):
@@ -108,30 +124,55 @@ def fill_table(rows):
         print(f"| {f} | {bed} | " + " | ".join(cells) + " |")
 
 
+def ced_label(ced):
+    return f"{ced:.0e}".replace("e+0", "e")
+
+
+def ced_table(rows):
+    """Both rigs with the same fill, CED = AED: each opening's outcome per CED (screens say "in 1.50 s")."""
+    print("| rig | CED = AED, J/m3 | 90 mm | 120 mm | 150 mm |")
+    print("|---|---|---|---|---|")
+    for case, rig in (("paper_mid.toml", "mid"), ("paper.toml", "full")):
+        mine = [r for r in rows if r["case"] == case]
+        for ced in sorted({ced_point(r) for r in mine}, reverse=True):
+            cells = []
+            for o in (90, 120, 150):
+                at = [r for r in mine if ced_point(r) == ced and opening_mm(r) == o]
+                cells.append("; ".join(f"{outcome(r)}" + (f" (seed {r['seed']})" if r["seed"] != "1" else "")
+                                       for r in at))
+            print(f"| {rig} | {ced_label(ced)} | " + " | ".join(cells) + " |")
+
+
 def full_table(rows):
-    print("| opening | fill | seed | mass loss kg | shear deg, bulk / front | AOR deg | ended after s | wall s |"
-          " paper's LIGGGHTS: mass / shear / AOR | experiment: mass / shear / AOR |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| opening | fill | CED = AED | seed | mass loss kg | shear deg, bulk / front bed / front | AOR deg |"
+          " ended after s | wall s | paper's LIGGGHTS: mass / shear / AOR | experiment: mass / shear / AOR |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         o = opening_mm(r)
         ps, ex = PAPER_SIM[o], EXPERIMENT[o]
-        print(f"| {o} mm | {fill_label(r)} | {r['seed']} | {fmt(num(r['mass_loss_kg']))} ({r['flow_state']}) | "
-              f"{fmt(num(r['shear_bulk_deg']), 1)} / {fmt(num(r['shear_front_deg']), 1)} | {fmt(num(r['aor_deg']), 1)} | "
+        print(f"| {o} mm | {fill_label(r)} | {ced_label(ced_point(r))} | {r['seed']} | "
+              f"{fmt(num(r['mass_loss_kg']))} ({r['flow_state']}) | {fmt(num(r['shear_bulk_deg']), 1)} / "
+              f"{fmt(num(r.get('shear_front_bed_deg')), 1)} / {fmt(num(r['shear_front_deg']), 1)} | "
+              f"{fmt(num(r['aor_deg']), 1)} | "
               f"{fmt(num(r['flow_time_s']), 1)} ({r['stop_reason']}) | {r['wall_s']} | "
               f"{ps[0]} / {ps[1] or 'n/a'} / {ps[2]} | {ex[0]} / {ex[1] or 'n/a'} / {ex[2]} |")
 
 
 def agreement_table(mid, full):
-    print("| fill | opening | quantity | mid: mean +- sd (seeds) | full: mean +- sd (seeds) | mid - full | tolerance | within |")
-    print("|---|---|---|---|---|---|---|---|")
-    for fill, o in sorted({(fill_label(r), opening_mm(r)) for r in mid + full}):
-        m = [r for r in mid if opening_mm(r) == o and fill_label(r) == fill]
-        f = [r for r in full if opening_mm(r) == o and fill_label(r) == fill]
+    print("| fill | CED = AED | opening | quantity | mid: mean +- sd (seeds) | full: mean +- sd (seeds) | mid - full |"
+          " tolerance | within |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    key = lambda r: (fill_label(r), -ced_point(r), opening_mm(r))
+    for k in sorted({key(r) for r in mid + full}):
+        fill, ced, o = k[0], ced_label(-k[1]), k[2]
+        m = [r for r in mid if key(r) == k]
+        f = [r for r in full if key(r) == k]
         if not m or not f:  # only what both rigs have run
             continue
         states = lambda rows: "/".join(sorted({"arches" if r["flow_state"] == "arching" else "flows" for r in rows}))
         same = "yes" if states(m) == states(f) and "/" not in states(m) else "no"
-        print(f"| {fill} | {o} mm | state | {states(m)} ({len(m)}) | {states(f)} ({len(f)}) | | the same | {same} |")
+        print(f"| {fill} | {ced} | {o} mm | state | {states(m)} ({len(m)}) | {states(f)} ({len(f)}) | | the same |"
+              f" {same} |")
         for name, get, rel in (("mass loss kg", lambda r: num(r["mass_loss_kg"]), True),
                                ("shear deg (bulk)", shear, False), ("AOR deg", lambda r: num(r["aor_deg"]), False)):
             mm, ms, mn = mean_sd([get(r) for r in m])
@@ -139,7 +180,8 @@ def agreement_table(mid, full):
             diff = mm - fm
             tol = MASS_TOL_REL * fm if rel else ANGLE_TOL_DEG
             ok = "" if math.isnan(diff) else ("yes" if abs(diff) <= tol else "no")
-            print(f"| {fill} | {o} mm | {name} | {fmt(mm)} +- {fmt(ms)} ({mn}) | {fmt(fm)} +- {fmt(fs)} ({fn}) | {fmt(diff)} | "
+            print(f"| {fill} | {ced} | {o} mm | {name} | {fmt(mm)} +- {fmt(ms)} ({mn}) | {fmt(fm)} +- {fmt(fs)} ({fn}) |"
+                  f" {fmt(diff)} | "
                   f"{'5 %' if rel else '3 deg'} | {ok} |")
 
 
@@ -158,17 +200,23 @@ def main():
     path = sys.argv[1] if len(sys.argv) > 1 else "data/paper/campaign_results.csv"
     with open(path, newline="") as fh:
         rows = list(csv.DictReader(fh))
-    full = [r for r in rows if r["case"] == "paper.toml" and at_best_fit_to_end(r)]
-    mid = [r for r in rows if r["case"] == "paper_mid.toml" and at_best_fit_to_end(r)]
+    to_end = [r for r in rows if ced_point(r) is not None and complete(r)]
+    full = [r for r in to_end if r["case"] == "paper.toml"]
+    mid = [r for r in to_end if r["case"] == "paper_mid.toml"]
+    compacted = [r for r in rows if ced_point(r) is not None and fill_label(r) == "compacted x0.3" and
+                 "apparatus.slot_width_m" in overrides(r)]
     stops = [r for r in rows if r.get("ended_flow_time_s")]
     fills = [r for r in rows if r["case"] == "paper_mid.toml" and at_best_fit(r) and r["seed"] == "1" and
              (opening_mm(r) == 90 or num(overrides(r).get("time.flow_time_s")) >= 6)]
     print("### The mid rig by fill, the paper's best fit, seed 1\n")
     fill_table(fills)
     print()
-    print("### The full rig at the paper's best fit\n")
+    print("### Both rigs with the 300 mm fill (compacted x0.3) by CED\n")
+    ced_table(compacted)
+    print()
+    print("### The full rig, each run to the end of its discharge\n")
     full_table(full) if full else print("(no full-size run to the end of its discharge yet)")
-    print("\n### The mid rig beside the full one, the paper's best fit\n")
+    print("\n### The mid rig beside the full one\n")
     agreement_table(mid, full)
     print("\n### The end-of-discharge stop against runs to 6 s\n")
     stop_table(stops) if stops else print("(no run with stop.snapshot_when_discharged yet)")
