@@ -102,8 +102,12 @@ def shear(row):
 def outcome(row):
     """A run in a few words: arches or flows, the mass lost, and how long it flowed."""
     state = "arches" if row["flow_state"] == "arching" else "flows"
-    ended = "ended" if row["stop_reason"] == "discharge_ended" else "in"
-    return f"{state}: {fmt(num(row['mass_loss_kg']))} kg, {ended} {fmt(num(row['flow_time_s']), 2)} s"
+    t = fmt(num(row["flow_time_s"]), 2)
+    if row["stop_reason"] == "discharge_ended":
+        return f"{state}: {fmt(num(row['mass_loss_kg']))} kg, ended {t} s"
+    if state == "arches":  # held, but the stop's thresholds not met before the cap
+        return f"arches: {fmt(num(row['mass_loss_kg']))} kg, run to the {t} s cap"
+    return f"flows: {fmt(num(row['mass_loss_kg']))} kg in the first {t} s"
 
 
 def fill_table(rows):
