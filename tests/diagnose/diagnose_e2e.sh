@@ -64,5 +64,5 @@ PY
     echo "named $named of $total hidden effects (required: at least $min)"
     [ "$named" -ge "$min" ]
     ;;
-  *) echo "usage: $0 base|hidden|null|oof|count BIN_DIR WORK [SEED [NAME]] | count BIN_DIR WORK MIN SEED..." >&2; exit 2 ;;
+  *) echo "usage: $0 base|hidden|null|oof BIN_DIR WORK [SEED [NAME]], or $0 count BIN_DIR WORK MIN SEED..." >&2; exit 2 ;;
 esac
