@@ -65,7 +65,8 @@ def ced_point(row):
     ov = overrides(row)
     if row["status"] != "ok" or any(k.startswith(MODEL_PREFIXES) and k not in FILL_KEYS + CED_KEYS for k in ov):
         return None
-    ced, aed = num(ov.get(CED_KEYS[0], PAPER_CED_J_M3)), num(ov.get(CED_KEYS[1], ov.get(CED_KEYS[0], PAPER_CED_J_M3)))
+    ced = num(ov.get(CED_KEYS[0], PAPER_CED_J_M3))
+    aed = num(ov.get(CED_KEYS[1], ced))  # the cases tie AED to CED
     return ced if ced == aed else None
 
 
@@ -76,10 +77,6 @@ def at_best_fit(row):
 def complete(row):
     """Its discharge ended (whatever the cap), or it ran the paper's 6 s."""
     return row["stop_reason"] == "discharge_ended" or num(overrides(row).get("time.flow_time_s")) >= 6
-
-
-def at_best_fit_to_end(row):
-    return at_best_fit(row) and complete(row)
 
 
 def fmt(x, digits=2):
@@ -133,7 +130,7 @@ def ced_label(ced):
 
 
 def ced_table(rows):
-    """Both rigs with the same fill, CED = AED: each opening's outcome per CED (screens say "in 1.50 s")."""
+    """Both rigs with the same fill, CED = AED: each opening's outcome per CED (a screen: "in the first 1.50 s" or "run to the 1.50 s cap")."""
     print("| rig | CED = AED, J/m3 | 90 mm | 120 mm | 150 mm |")
     print("|---|---|---|---|---|")
     for case, rig in (("paper_mid.toml", "mid"), ("paper.toml", "full")):
