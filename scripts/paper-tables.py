@@ -22,6 +22,8 @@ EXPERIMENT = {90: (0.47, None, 1.75), 120: (7.23, 78.57, 28.7), 150: (7.79, 84.5
 PAPER_SIM = {90: (0.43, None, 1.25), 120: (8.36, 77.49, 40.35), 150: (8.77, 83.03, 35.1)}
 # The agreement the mid rig must reach against the full one (issue: mass loss within 5 %, angles within 3 deg).
 MASS_TOL_REL, ANGLE_TOL_DEG = 0.05, 3.0
+# The mid rig's particles are coarser by s (paper_mid.toml: radii 3.17-4.50 mm against 1.9-2.7 mm).
+COARSENING = 0.0045 / 0.0027
 # Keys that change the material or the model: a row with any of them is not at the paper's best fit.
 MODEL_PREFIXES = ("contact.", "walls.", "particles.", "fill.", "apparatus.upper_width_m")
 
@@ -159,11 +161,14 @@ def full_table(rows):
               f"{ps[0]} / {ps[1] or 'n/a'} / {ps[2]} | {ex[0]} / {ex[1] or 'n/a'} / {ex[2]} |")
 
 
-def agreement_table(mid, full):
-    print("| fill | CED = AED | opening | quantity | mid: mean +- sd (seeds) | full: mean +- sd (seeds) | mid - full |"
-          " tolerance | within |")
+def agreement_table(mid, full, mid_ced_ratio=1.0):
+    """Mid against full at the same fill and opening, the mid rig's CED = AED being the full rig's times
+    mid_ced_ratio (1: CED unchanged; 1/s: the rule CED_mid = CED_full / s, docs/fidelity.md)."""
+    print("| fill | CED = AED (full) | opening | quantity | mid: mean +- sd (seeds) | full: mean +- sd (seeds) |"
+          " mid - full | tolerance | within |")
     print("|---|---|---|---|---|---|---|---|---|")
-    key = lambda r: (fill_label(r), -ced_point(r), opening_mm(r))
+    full_ced = lambda r: float(f"{ced_point(r) / (mid_ced_ratio if r['case'] == 'paper_mid.toml' else 1.0):.3g}")
+    key = lambda r: (fill_label(r), -full_ced(r), opening_mm(r))
     for k in sorted({key(r) for r in mid + full}):
         fill, ced, o = k[0], ced_label(-k[1]), k[2]
         m = [r for r in mid if key(r) == k]
@@ -217,8 +222,10 @@ def main():
     print()
     print("### The full rig, each run to the end of its discharge\n")
     full_table(full) if full else print("(no full-size run to the end of its discharge yet)")
-    print("\n### The mid rig beside the full one\n")
+    print("\n### The mid rig beside the full one, CED unchanged\n")
     agreement_table(mid, full)
+    print(f"\n### The mid rig beside the full one, CED_mid = CED_full / s (s = {COARSENING:.4g})\n")
+    agreement_table(mid, full, 1.0 / COARSENING)
     print("\n### The end-of-discharge stop against runs to 6 s\n")
     stop_table(stops) if stops else print("(no run with stop.snapshot_when_discharged yet)")
 
