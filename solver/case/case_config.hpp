@@ -12,7 +12,7 @@ enum class RollingModel { kNone, kCdt, kEpsd, kEpsd2 };
 /// A cohesion model, by its position in the registry contact::CohesionModels (contact/cohesion_registry.hpp).
 /// The named values are shorthands for the built-in models (the registry checks them); a model added to the
 /// registry needs none: its value is contact::model_id<Model>(contact::CohesionModels{}).
-enum class CohesionModel : int { kNone, kSjkr, kSjkr2, kLuding };
+enum class CohesionModel : int { kNone, kSjkr, kSjkr2, kLuding, kSjkrConsolidation };
 /// Capillary liquid bridges between particles (candidate extension; contact/cohesion_capillary.hpp), by position
 /// in contact::BridgeModels, as CohesionModel.
 enum class CapillaryModel : int { kNone, kWillett };
@@ -64,6 +64,9 @@ struct ContactSpec {
   double luding_loading_stiffness_n_m = 1e4;    ///< k1, N/m
   double luding_unloading_stiffness_n_m = 5e4;  ///< k2 >= k1, N/m
   double luding_adhesion_stiffness_n_m = 0.0;   ///< kc, N/m; 0: plastic, no adhesion
+  /// kappa of the consolidation-dependent cohesion (cohesion_model = "sjkr_consolidation";
+  /// contact/cohesion_consolidation.hpp): F_coh = CED A + kappa F_el,max; 0 = SJKR.
+  double consolidation_coefficient = 0.0;
 };
 
 /// Material of a wall group; -1 in aed_j_m3 means "same as CED" (the paper's choice).

@@ -239,6 +239,7 @@ CaseConfig build_config(toml::table& t) {
   k.luding_loading_stiffness_n_m = num(t, "contact.luding_loading_stiffness_n_m");
   k.luding_unloading_stiffness_n_m = num(t, "contact.luding_unloading_stiffness_n_m");
   k.luding_adhesion_stiffness_n_m = num(t, "contact.luding_adhesion_stiffness_n_m");
+  k.consolidation_coefficient = num(t, "contact.consolidation_coefficient");
   c.walls = read_wall(t, "walls", WallMaterial{});
   c.walls_upper_box = read_wall(t, "walls.upper_box", c.walls);
   c.walls_flaps = read_wall(t, "walls.flaps", c.walls);

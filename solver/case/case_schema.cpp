@@ -70,8 +70,8 @@ std::vector<KeySpec> build() {
              "cohesive beds; docs/liggghts.md)"),
       opt("contact.rolling_viscous_damping", KeyKind::kDouble, "0.3", 0, 1, "EPSD viscous damping ratio eta_r"),
       choice("contact.cohesion_model", true, "", contact::model_names(contact::CohesionModels{}),
-             "cohesion (LIGGGHTS cohesion sjkr/sjkr2; luding: Luding's elasto-plastic adhesive contact, "
-             "docs/physics.md)"),
+             "cohesion (LIGGGHTS cohesion sjkr/sjkr2; luding: Luding's elasto-plastic adhesive contact; "
+             "sjkr_consolidation: SJKR plus a consolidation-dependent attraction; docs/physics.md)"),
       req("contact.ced_j_m3", KeyKind::kDouble, 0, 1e9, "cohesion energy density CED, J/m3"),
       opt("contact.cohesion_reduces_limits", KeyKind::kBool, "false", -kInf, kInf,
           "if true the Coulomb and rolling limits use Hertz+damping minus cohesion (LIGGGHTS tangential_reduce on)"),
@@ -103,6 +103,9 @@ std::vector<KeySpec> build() {
       opt("contact.luding_adhesion_stiffness_n_m", KeyKind::kDouble, "0.0", 0, 1e9,
           "cohesion_model = \"luding\": adhesion stiffness kc, N/m: pull-off force kc (k2-k1)/(k2+kc) delta_max; 0 "
           "= plastic without adhesion"),
+      opt("contact.consolidation_coefficient", KeyKind::kDouble, "0.0", 0, 0.9,
+          "cohesion_model = \"sjkr_consolidation\": kappa in the pairs' cohesive force CED A + kappa F_el,max, "
+          "F_el,max the largest Hertz force the contact has carried; 0 = SJKR"),
   };
   for (auto& k : wall_group("walls", true)) s.push_back(k);
   for (const char* g : {"walls.upper_box", "walls.flaps", "walls.lower_box"})

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "solver/contact/cohesion_capillary.hpp"
+#include "solver/contact/cohesion_consolidation.hpp"
 #include "solver/contact/cohesion_luding.hpp"
 #include "solver/contact/cohesion_model.hpp"
 #include "solver/contact/cohesion_sjkr.hpp"
@@ -20,7 +21,8 @@ template <class Id, class... M>
 struct ModelList {};
 
 /// contact.cohesion_model
-using CohesionModels = ModelList<CohesionModel, NoCohesion, SjkrCohesion, Sjkr2Cohesion, LudingCohesion>;
+using CohesionModels =
+    ModelList<CohesionModel, NoCohesion, SjkrCohesion, Sjkr2Cohesion, LudingCohesion, SjkrConsolidationCohesion>;
 /// contact.capillary_model
 using BridgeModels = ModelList<CapillaryModel, NoBridge, WillettBridge>;
 
@@ -39,6 +41,7 @@ static_assert(model_id<NoCohesion>(CohesionModels{}) == CohesionModel::kNone);
 static_assert(model_id<SjkrCohesion>(CohesionModels{}) == CohesionModel::kSjkr);
 static_assert(model_id<Sjkr2Cohesion>(CohesionModels{}) == CohesionModel::kSjkr2);
 static_assert(model_id<LudingCohesion>(CohesionModels{}) == CohesionModel::kLuding);
+static_assert(model_id<SjkrConsolidationCohesion>(CohesionModels{}) == CohesionModel::kSjkrConsolidation);
 static_assert(model_id<NoBridge>(BridgeModels{}) == CapillaryModel::kNone);
 static_assert(model_id<WillettBridge>(BridgeModels{}) == CapillaryModel::kWillett);
 

@@ -54,6 +54,8 @@ struct PairConstants {
   double luding_k1_n_m = 0.0;
   double luding_k2_n_m = 0.0;
   double luding_kc_n_m = 0.0;
+  /// kappa of the consolidation-dependent cohesion (contact/cohesion_consolidation.hpp; 0 = SJKR).
+  double consolidation_coefficient = 0.0;
 };
 
 }  // namespace dd::contact

@@ -115,6 +115,11 @@ static void check_exportable(const CaseConfig& c) {
   if (k.cohesion_model == CohesionModel::kLuding)
     throw ConfigError("--export-liggghts: contact.cohesion_model = \"luding\" has no LIGGGHTS 3.8 equivalent; use "
                       "\"sjkr\", \"sjkr2\" or \"none\" to export");
+  // Its attraction remembers the contact's largest past force; LIGGGHTS 3.8's sjkr has no per-contact memory.
+  if (k.cohesion_model == CohesionModel::kSjkrConsolidation)
+    throw ConfigError("--export-liggghts: contact.cohesion_model = \"sjkr_consolidation\" has no LIGGGHTS 3.8 "
+                      "equivalent (its cohesion remembers each contact's largest past force); use \"sjkr\" (the "
+                      "same model at contact.consolidation_coefficient = 0), \"sjkr2\" or \"none\" to export");
   if (capillary_constants(c).on)
     throw ConfigError("--export-liggghts: contact.capillary_model = \"willett\" (with "
                       "contact.capillary_surface_tension_n_m > 0) has no LIGGGHTS 3.8 equivalent; set "

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "solver/contact/cohesion_consolidation.hpp"
 #include "solver/core/errors.hpp"
 #include "solver/sim/insertion.hpp"
 
@@ -35,6 +36,7 @@ contact::PairConstants particle_pair_constants(const CaseConfig& c) {
   pc.luding_k1_n_m = c.contact.luding_loading_stiffness_n_m;
   pc.luding_k2_n_m = c.contact.luding_unloading_stiffness_n_m;
   pc.luding_kc_n_m = c.contact.luding_adhesion_stiffness_n_m;
+  pc.consolidation_coefficient = c.contact.consolidation_coefficient;
   return pc;
 }
 
@@ -94,8 +96,14 @@ void check_cohesion_stability(const CaseConfig& c) {
     }
   };
   const auto pp = particle_pair_constants(c);
-  // Luding's pairs have no SJKR force (their walls do: AED).
-  if (c.contact.cohesion_model != CohesionModel::kLuding) check("CED", pp.ced_j_m3, pp.e_star, c.particles.youngs_modulus_pa);
+  // Luding's pairs have no SJKR force (their walls do: AED). A loading consolidation contact pulls with
+  // CED A + kappa k_n delta: SJKR's balance at CED / (1 - kappa).
+  if (c.contact.cohesion_model == CohesionModel::kSjkrConsolidation)
+    check("CED/(1 - contact.consolidation_coefficient)",
+          contact::consolidation_equivalent_ced(pp.ced_j_m3, pp.consolidation_coefficient), pp.e_star,
+          c.particles.youngs_modulus_pa);
+  else if (c.contact.cohesion_model != CohesionModel::kLuding)
+    check("CED", pp.ced_j_m3, pp.e_star, c.particles.youngs_modulus_pa);
   for (const WallMaterial* w : {&c.walls_upper_box, &c.walls_flaps, &c.walls_lower_box}) {
     const auto pw = wall_pair_constants(c, *w);
     check("AED", pw.ced_j_m3, pw.e_star, w->youngs_modulus_pa);
