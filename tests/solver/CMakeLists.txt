@@ -3,6 +3,7 @@ add_executable(solver_tests
   candidate_rolling_test.cpp
   case_file_test.cpp
   cohesion_registry_test.cpp
+  consolidation_test.cpp
   contact_batch_test.cpp
   contact_invariance_test.cpp
   contact_memory_test.cpp

@@ -109,4 +109,7 @@ TEST_CASE("LIGGGHTS export refuses the candidates it cannot express", "[candidat
                                         dir, {}),
                     Catch::Contains("contact.rolling_cohesion_weight"));
   CHECK_THROWS_AS(io::export_liggghts(load_case(small, {"contact.capillary_model=willett"}), dir, {}), ConfigError);
+  // Also at kappa = 0, where it is SJKR: the deck would name a model the case does not.
+  CHECK_THROWS_WITH(io::export_liggghts(load_case(small, {"contact.cohesion_model=sjkr_consolidation"}), dir, {}),
+                    Catch::Contains("contact.cohesion_model = \"sjkr_consolidation\""));
 }

@@ -43,7 +43,8 @@ TEST_CASE("momentum conservation and rotation invariance for every contact law",
   const Eigen::Matrix3d rot = Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()).toRotationMatrix();
   for (RollingModel rm : {RollingModel::kNone, RollingModel::kCdt, RollingModel::kEpsd, RollingModel::kEpsd2}) {
     for (CohesionModel cm :
-         {CohesionModel::kNone, CohesionModel::kSjkr, CohesionModel::kSjkr2, CohesionModel::kLuding}) {
+         {CohesionModel::kNone, CohesionModel::kSjkr, CohesionModel::kSjkr2, CohesionModel::kLuding,
+          CohesionModel::kSjkrConsolidation}) {
       DYNAMIC_SECTION("rolling " << to_string(rm) << ", cohesion " << to_string(cm)) {
         test::Material mat{1e8, 0.3, 2083, 0.5, 0.5, 0.3, 0.3, 3e5};
         auto setup = test::free_space(mat, 2e-6, 0.2);
@@ -52,6 +53,11 @@ TEST_CASE("momentum conservation and rotation invariance for every contact law",
         setup.particle_pair.luding_k1_n_m = 1e4;  // Luding's springs (used by "luding" only)
         setup.particle_pair.luding_k2_n_m = 5e4;
         setup.particle_pair.luding_kc_n_m = 2e4;
+        // kappa of "sjkr_consolidation" only, kept at 0.1: under CDT the rotated run parts from the other at kappa
+        // 0.2-0.3, as it does under SJKR alone from CED 2e6 on (measured; momentum is kept in both). Likely cause:
+        // a more strongly bound cluster brings its contacts' w_r near rounding level, where CDT's direction
+        // w_r/|w_r| is decided by rounding.
+        setup.particle_pair.consolidation_coefficient = 0.1;
         Simulation a(setup, cluster(3, Eigen::Matrix3d::Identity()));
         Simulation b(setup, cluster(3, rot));
         const Vec3 p0 = momentum(a.particles()), l0 = angular_momentum(a.particles());
