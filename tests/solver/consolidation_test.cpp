@@ -146,8 +146,8 @@ TEST_CASE("consolidation cohesion with kappa = 0 is SJKR bit for bit", "[consoli
       const contact::ContactMotion mo{Vec3(0.01, 0.02, -0.03 * std::cos(0.1 * k)), Vec3(5, -3, 1), Vec3(-2, 4, 0)};
       const auto a = contact::evaluate_contact_model<RollingModel::kEpsd2, contact::SjkrCohesion>(
           pc, g, mo, h_sjkr, no_state, 1e-6, reduce);
-      const auto b =
-          contact::evaluate_contact_model<RollingModel::kEpsd2, Consolidation>(pc, g, mo, h_cons, f_el_max, 1e-6, reduce);
+      const auto b = contact::evaluate_contact_model<RollingModel::kEpsd2, Consolidation>(pc, g, mo, h_cons, f_el_max,
+                                                                                         1e-6, reduce);
       CHECK(a.force_i == b.force_i);
       CHECK(a.torque_i == b.torque_i);
       CHECK(a.torque_j == b.torque_j);
