@@ -71,12 +71,19 @@ TEST_CASE("measurement file: rep_std and reps are read, a negative scatter names
   CHECK_THAT(error_of([&] { read_measurements(bad); }), Catch::Contains("opening[0].mass_loss_kg.rep_std"));
 }
 
-TEST_CASE("diagnosis file: the shipped one parses with its three candidates", "[diagnose]") {
+TEST_CASE("diagnosis file: the shipped one parses with its four candidates", "[diagnose]") {
   const DiagnoseConfig c = read_diagnose_config(std::string(DD_SOURCE_DIR) + "/data/diagnose/diagnose.toml");
-  REQUIRE(c.candidates.size() == 3);
+  REQUIRE(c.candidates.size() == 4);
   CHECK(c.candidates[0].name == "wall_adhesion");
   CHECK(c.candidates[0].base == "=contact.ced_j_m3");
   CHECK(c.candidates[1].on.at("contact.capillary_model") == "willett");
+  CHECK(c.candidates[3].name == "consolidation_cohesion");
+  CHECK(c.candidates[3].key == "contact.consolidation_coefficient");
+  CHECK(c.candidates[3].on.at("contact.cohesion_model") == "sjkr_consolidation");
+  const DiagnoseConfig paper =
+      read_diagnose_config(std::string(DD_SOURCE_DIR) + "/data/diagnose/paper_diagnose.toml");
+  REQUIRE(paper.candidates.size() == 4);
+  CHECK(paper.candidates[3].name == "consolidation_cohesion");
   CHECK(c.noise_seeds.size() >= 2);
   for (const auto& k : c.candidates) CHECK(k.synth_hi >= k.synth_lo);
   CHECK(c.truth.count("contact.ced_j_m3") == 1);
@@ -152,6 +159,7 @@ TEST_CASE("synthetic data: only candidates with a synth_range are drawn, strengt
     ++drawn[r.candidate];
   }
   CHECK(drawn.count("rolling_cohesion") == 0);  // shipped without a synth_range: a rival only
+  CHECK(drawn.count("consolidation_cohesion") == 0);  // likewise
   CHECK(drawn["wall_adhesion"] > 60);
   CHECK(drawn["capillary_bridge"] > 60);
   DiagnoseConfig none = c;
