@@ -128,7 +128,9 @@ def fill_table(rows):
 
 
 def ced_label(ced):
-    return f"{ced:.0e}".replace("e+0", "e")
+    """7e5, 4.2e5, 1.17e6: up to three significant digits, no trailing zeros."""
+    mantissa, exponent = f"{ced:.2e}".split("e")
+    return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
 
 
 def ced_table(rows):
