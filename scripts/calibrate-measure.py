@@ -10,8 +10,8 @@
       one provenance row (CSV) of a finished step from the run files under FOLDER.../runs
   summary --dir DIR --targets CAL1,CAL2,... --grids NAME=DIR,... --csv OUT
       the comparison table (CSV) and its markdown, by the rule of docs/calibrate.md "Measuring it"
-  best-sets CALDIR
-      the `--set k=v` words of a finished calibration's best point (result.toml [best])
+  best-sets CALDIR [--scale KEY=FACTOR ...]
+      the `--set k=v` words of a finished calibration's best point (result.toml [best]), KEY's value times FACTOR
   info CAL truth-seeds|base-case|seed|collect-opts
       one item of a calibration file (collect-opts: its [angles] as dem-sweep collect options)
   result-line CALDIR
@@ -19,6 +19,7 @@
 """
 import argparse
 import csv
+import fractions
 import glob
 import json
 import math
@@ -454,7 +455,15 @@ def summary(a):
 def best_sets(a):
     with open(os.path.join(a.dir, "result.toml"), "rb") as f:
         best = tomllib.load(f)["best"]
-    print(" ".join("%s=%r" % (k, float(v)) for k, v in best.items()))
+    factors = {}
+    for word in a.scale:  # KEY=FACTOR: the mid rig's value of KEY times FACTOR is the full rig's (docs/fidelity.md)
+        key, _, factor = word.partition("=")
+        try:
+            factors[key] = float(fractions.Fraction(factor))  # "5/3" or "1.6667"
+        except (ValueError, ZeroDivisionError):
+            print("best-sets: --scale %r: expected KEY=FACTOR, FACTOR a number or a fraction" % word, file=sys.stderr)
+            sys.exit(2)
+    print(" ".join("%s=%r" % (k, float(v) * factors.get(k, 1.0)) for k, v in best.items()))
 
 
 def info(a):
@@ -503,6 +512,7 @@ def main():
     p.add_argument("--root")
     p = sub.add_parser("best-sets")
     p.add_argument("dir")
+    p.add_argument("--scale", action="append", default=[], metavar="KEY=FACTOR")
     p = sub.add_parser("info")
     p.add_argument("cal")
     p.add_argument("what")

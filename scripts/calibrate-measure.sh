@@ -16,7 +16,8 @@
 #        bash scripts/calibrate-measure.sh report                # print the comparison table (markdown)
 # Env: MEASURE_DIR (folders of the runs; default out/calibrate-measure), RESULTS_DIR (tables and reports; default
 # data/calibrate/results), PROCS (2) runs at a time with THREADS (1) threads each, PAPER_PROCS (1) and
-# PAPER_THREADS (2) for stage paper, PAPER_RUN_OPTS (more `dem-calibrate run` options there, e.g. `--slurm
+# PAPER_THREADS (2) for stage paper, PAPER_FULL_SCALE (KEY=FACTOR words: the mid rig's best point to the full
+# rig's; default CED and AED x 5/3), PAPER_RUN_OPTS (more `dem-calibrate run` options there, e.g. `--slurm
 # --submit`), NICE (10), COMMIT_RESULTS (1: git-commit the results after each step),
 # TARGETS (the three calibration files), GRID_EQUAL (3,3,3,2) and GRID_10X (5,5,5,4) points per parameter,
 # CAL_SET (overrides for every calibration file, `SECTION.KEY=VALUE` words), SOLVER (another dem-run), NO_CHECK
@@ -54,6 +55,8 @@ TARGETS=${TARGETS:-"data/calibrate/small_known_truth.toml data/calibrate/small_k
 data/calibrate/small_known_truth_3.toml"}
 PAPER_CAL=${PAPER_CAL:-data/calibrate/paper_mid.toml}
 PAPER_FULL_CASE=${PAPER_FULL_CASE:-data/cases/paper.toml}
+# The mid rig's CED and AED times s = 5/3 are the full rig's (docs/fidelity.md, "Coarse graining and cohesion").
+PAPER_FULL_SCALE=${PAPER_FULL_SCALE:-"contact.ced_j_m3=5/3 walls.aed_j_m3=5/3"}
 read -ra TARGET_LIST <<< "$TARGETS"
 SOLVER=${SOLVER:-}
 NO_CHECK=${NO_CHECK:-0}
@@ -198,7 +201,9 @@ step_full120() {  # the full-size run of the paper stage's best point at 120 mm 
   local name=paper_full120 dir=$D/paper_full120 sets=()
   is_done "$name" && return 0
   [ -f "$D/paper_mid/result.toml" ] || { log "$name: needs the finished paper_mid calibration"; return 1; }
-  for kv in $("$PY" "$HELP" best-sets "$D/paper_mid"); do sets+=(--set "$kv"); done
+  local scale=()
+  for kv in $PAPER_FULL_SCALE; do scale+=(--scale "$kv"); done
+  for kv in $("$PY" "$HELP" best-sets "$D/paper_mid" "${scale[@]}"); do sets+=(--set "$kv"); done
   mkdir -p "$dir/runs"
   local h5=$dir/runs/full120.h5 threads_file=$dir/threads
   [ -f "$threads_file" ] && [ -f "$h5.ckpt" ] || echo "$PAPER_THREADS" > "$threads_file"  # resume on the same count
