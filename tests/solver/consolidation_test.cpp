@@ -274,15 +274,7 @@ TEST_CASE("consolidation pair in the solver: restitution sqrt((1 - 5 kappa/2)/(1
   Simulation a = head_on(0.2, 0.3);
   a.run_steps(1500);  // contact from step 50, deepest at about 1100
   REQUIRE((a.particles().x[0] - a.particles().x[1]).norm() < 2 * kR);
-  std::stringstream ckpt;
-  a.save_state(ckpt);
-  Simulation b = Simulation::from_state(a.setup(), ckpt);
-  a.run_steps(3000);
-  b.run_steps(3000);
-  for (std::size_t i = 0; i < 2; ++i) {
-    CHECK(a.particles().x[i] == b.particles().x[i]);
-    CHECK(a.particles().v[i] == b.particles().v[i]);
-  }
+  CHECK(test::resumes_bit_for_bit(a, 3000));
 }
 
 TEST_CASE("consolidation case key: its range, the implosion check, no capillary bridges, no LIGGGHTS export",

@@ -177,15 +177,7 @@ TEST_CASE("Luding pair in the solver: restitution sqrt(k1/k2) without adhesion, 
   // The largest overlap is contact state: a checkpoint taken while the pair unloads resumes bit for bit.
   Simulation a = head_on(0.2, 1.0);
   a.run_steps(170);  // contact at step 50, deepest at about 150: unloading on the k2 branch
-  std::stringstream ckpt;
-  a.save_state(ckpt);
-  Simulation b = Simulation::from_state(a.setup(), ckpt);
-  a.run_steps(3000);
-  b.run_steps(3000);
-  for (std::size_t i = 0; i < 2; ++i) {
-    CHECK(a.particles().x[i] == b.particles().x[i]);
-    CHECK(a.particles().v[i] == b.particles().v[i]);
-  }
+  CHECK(test::resumes_bit_for_bit(a, 3000));
 }
 
 TEST_CASE("Luding case keys: ranges, k2 >= k1, the time-step check, and no LIGGGHTS export", "[luding]") {

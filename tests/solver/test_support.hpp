@@ -1,5 +1,8 @@
 #pragma once
 /// Small builders shared by the solver tests: free space, one material, optional walls.
+#include <cstdint>
+#include <sstream>
+
 #include "solver/contact/effective_properties.hpp"
 #include "solver/sim/simulation.hpp"
 
@@ -48,6 +51,19 @@ inline RectWall floor_plane() {
   w.u = Vec3::UnitX();
   w.v = Vec3::UnitY();
   return w;
+}
+
+/// Whether a simulation restored from a checkpoint of `a` taken now follows `a` bit for bit (every particle's
+/// position and velocity) over the next `steps` steps; runs both.
+inline bool resumes_bit_for_bit(Simulation& a, std::int64_t steps) {
+  std::stringstream ckpt;
+  a.save_state(ckpt);
+  Simulation b = Simulation::from_state(a.setup(), ckpt);
+  a.run_steps(steps);
+  b.run_steps(steps);
+  for (std::size_t i = 0; i < a.particles().x.size(); ++i)
+    if (!(a.particles().x[i] == b.particles().x[i]) || !(a.particles().v[i] == b.particles().v[i])) return false;
+  return true;
 }
 
 }  // namespace dd::test
