@@ -5,6 +5,15 @@ if(NOT TARGET CLI11::CLI11 OR NOT TARGET tomlplusplus::tomlplusplus)
   message(FATAL_ERROR "calib needs CLI11 (libcli11-dev) and toml++ (libtomlplusplus-dev)")
 endif()
 
+# The GP emulator of dem-calibrate (calib/calibrate/gp.cpp) on its own, for dem-diagnose's GP base surrogate too.
+# NLopt (libnlopt-cxx-dev) maximises the GP marginal likelihood.
+pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
+add_library(dd_gp STATIC calibrate/gp.cpp)
+# Serial Eigen: a resumed calibration re-derives its emulators and must get the same bits whatever OMP_NUM_THREADS.
+target_compile_definitions(dd_gp PRIVATE EIGEN_DONT_PARALLELIZE)
+target_include_directories(dd_gp PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(dd_gp PUBLIC Eigen3::Eigen PRIVATE PkgConfig::NLOPT)
+
 # One folder per stage, in data-flow order (docs/architecture.md): the results table and the experiment, sweeps
 # of dem-run, response surfaces and bands, plots and reports, the discrepancy loop.
 add_library(dd_calib STATIC
@@ -18,7 +27,7 @@ add_library(dd_calib STATIC
 # Includes name the path from the repository root: "calib/sweep/design.hpp".
 target_include_directories(dd_calib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dd_calib
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen dd_gp
   PUBLIC PkgConfig::CAIRO
   PRIVATE dd_postproc tomlplusplus::tomlplusplus hdf5::hdf5)  # postproc: angles of the run files
 

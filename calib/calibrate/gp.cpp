@@ -265,6 +265,20 @@ GpPrediction Gp::predict(const Eigen::VectorXd& u) const {
   return {m[0], v[0]};
 }
 
+double Gp::predict_mean(const Eigen::VectorXd& u) const {
+  const int n = int(X_.rows()), d = int(X_.cols());
+  if (u.size() != d) throw InputError("", "GP: prediction point has the wrong dimension");
+  double m = beta_[0];
+  if (mean_ == GpMean::linear)
+    for (int j = 0; j < d; ++j) m += beta_[j + 1] * u[j];
+  for (int i = 0; i < n; ++i) {
+    double rho, g;
+    correlation(kernel_, scaled_r2(h_, &X_(i, 0), u.data(), d, int(X_.outerStride()), 1), rho, g);
+    m += h_.signal_var * rho * alpha_[i];
+  }
+  return m;
+}
+
 void Gp::predict_many(const Eigen::MatrixXd& U, Eigen::VectorXd& mean, Eigen::VectorXd& var) const {
   const int m = int(U.rows()), n = int(X_.rows()), d = int(X_.cols());
   if (U.cols() != d) throw InputError("", "GP: prediction point has the wrong dimension");

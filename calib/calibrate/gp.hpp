@@ -67,6 +67,9 @@ class Gp {
   static Gp fit_ml(const Eigen::MatrixXd& X, const Eigen::VectorXd& y, const GpFitOptions& o);
 
   GpPrediction predict(const Eigen::VectorXd& u) const;
+  /// The mean alone at u: one kernel row and no triangular solve, for a caller that evaluates it many times (the
+  /// same value as predict(u).mean up to the order of the sums).
+  double predict_mean(const Eigen::VectorXd& u) const;
   /// Predictions at the rows of U (m x d); one triangular solve for all rows.
   void predict_many(const Eigen::MatrixXd& U, Eigen::VectorXd& mean, Eigen::VectorXd& var) const;
   GpLoo loo() const;
