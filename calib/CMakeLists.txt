@@ -23,7 +23,8 @@ add_library(dd_calib STATIC
   sweep/ced_bounds.cpp sweep/bounds_sweep.cpp
   surface/surface.cpp surface/raster.cpp surface/contour.cpp surface/iso.cpp
   plot/plot_canvas.cpp plot/plot.cpp plot/report.cpp
-  diagnose/diagnose.cpp diagnose/diagnose_config.cpp diagnose/diagnose_report.cpp diagnose/diagnose_synth.cpp)
+  diagnose/diagnose.cpp diagnose/base_surrogate.cpp diagnose/diagnose_config.cpp diagnose/diagnose_report.cpp
+  diagnose/diagnose_synth.cpp)
 # Includes name the path from the repository root: "calib/sweep/design.hpp".
 target_include_directories(dd_calib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dd_calib

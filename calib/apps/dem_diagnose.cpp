@@ -12,7 +12,8 @@ namespace {
 using namespace dd::calib;
 
 struct Options {
-  std::string config, meas, sweep, out, solver, out_of_family;
+  std::string config, meas, out, solver, out_of_family;
+  std::vector<std::string> sweeps;
   int procs = 1, threads = 1;
   std::uint64_t seed = 1;
   bool null_model = false, quiet = false;
@@ -30,7 +31,7 @@ RunOptions run_options(const Options& o) {
 }
 
 int cmd_run(const Options& o) {
-  const DiagnoseInputs in{o.config, o.meas, o.sweep, o.out, run_options(o)};
+  const DiagnoseInputs in{o.config, o.meas, o.sweeps, o.out, run_options(o)};
   const Diagnosis d = diagnose(in);
   std::printf("finding: %s; named cause: %s\n%s\nreport: %s/report.md (%d solver runs started)\n",
               to_string(d.finding), d.named_cause.c_str(), d.verdict.c_str(), o.out.c_str(), d.solver_runs);
@@ -56,8 +57,11 @@ int main(int argc, char** argv) {
   auto* run_cmd = app.add_subcommand("run", "diagnose measurements against a base sweep (resumable)");
   run_cmd->add_option("config", o.config, "diagnosis file (TOML)")->required();
   run_cmd->add_option("--measurements", o.meas, "measurement file (TOML, docs/calibration.md)")->required();
-  run_cmd->add_option("--base-sweep", o.sweep, "dem-sweep folder of the base model (manifest.csv, results.csv)")
-      ->required();
+  run_cmd->add_option("--base-sweep", o.sweeps,
+                      "dem-sweep folder of the base model (manifest.csv, results.csv); repeat it to merge several "
+                      "folders into one design ([surrogate] kind = \"gp\")")
+      ->required()
+      ->allow_extra_args(false);  // one folder per --base-sweep
   run_cmd->add_option("--out", o.out, "output folder (report.md, report.json, figures, runs)")->required();
   auto* synth_cmd = app.add_subcommand("synth", "synthetic measurements with a hidden effect drawn from --seed");
   synth_cmd->add_option("config", o.config, "diagnosis file (TOML) with a [synth] table")->required();

@@ -15,7 +15,6 @@
 #include <Eigen/Dense>
 
 #include "calib/errors.hpp"
-#include "calib/surface/iso.hpp"
 #include "calib/sweep/collect.hpp"
 #include "calib/sweep/design.hpp"
 #include "calib/sweep/manifest.hpp"
@@ -32,8 +31,6 @@ std::string Datum::label() const { return std::string(key_of(observable)) + "@" 
 
 namespace {
 
-bool same_opening(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(1.0, std::abs(a)); }
-
 double to_number(const std::string& s, const std::string& file, const std::string& key) {
   char* end = nullptr;
   const double v = std::strtod(s.c_str(), &end);
@@ -48,39 +45,6 @@ double round4(double v) {
   std::snprintf(buf, sizeof buf, "%.4g", v);
   return std::strtod(buf, nullptr);
 }
-
-/// Multilinear interpolation on a tensor grid (last axis fastest), clamped to the grid's box.
-struct GridSurface {
-  std::vector<std::vector<double>> axes;
-  std::vector<double> v;
-  double eval(const std::vector<double>& x) const {
-    const size_t d = axes.size();
-    std::vector<size_t> i0(d);
-    std::vector<double> t(d);
-    for (size_t k = 0; k < d; ++k) {
-      const auto& a = axes[k];
-      if (a.size() == 1) { i0[k] = 0; t[k] = 0; continue; }
-      const double xc = std::clamp(x[k], a.front(), a.back());
-      size_t j = static_cast<size_t>(std::upper_bound(a.begin(), a.end(), xc) - a.begin());
-      j = std::clamp<size_t>(j, 1, a.size() - 1) - 1;
-      i0[k] = j;
-      t[k] = (xc - a[j]) / (a[j + 1] - a[j]);
-    }
-    double s = 0;
-    for (size_t corner = 0; corner < (size_t{1} << d); ++corner) {
-      double w = 1;
-      size_t idx = 0;
-      for (size_t k = 0; k < d; ++k) {
-        const bool up = (corner >> k) & 1;
-        if (up && axes[k].size() == 1) { w = 0; break; }
-        w *= up ? t[k] : 1 - t[k];
-        idx = idx * axes[k].size() + i0[k] + (up ? 1 : 0);
-      }
-      if (w != 0) s += w * v[idx];
-    }
-    return s;
-  }
-};
 
 /// Deterministic box-constrained minimiser: a coarse grid, then repeated finer grids around the best point.
 /// The objectives here are cheap (surrogates) and low-dimensional (2-4), and a grid cannot get lost.
@@ -139,20 +103,6 @@ std::vector<RunRecord> run_points(const std::string& dir, const std::string& bas
   return out;
 }
 
-double value_of(const RunRecord& r, Observable o) {
-  if (r.status != RunStatus::ok) return kNaN;
-  return observable_value(r, o);
-}
-
-double mean_finite(const std::vector<double>& v, size_t* n = nullptr) {
-  double s = 0;
-  size_t k = 0;
-  for (double x : v)
-    if (std::isfinite(x)) { s += x; ++k; }
-  if (n) *n = k;
-  return k ? s / k : kNaN;
-}
-
 double std_finite(const std::vector<double>& v) {
   size_t n = 0;
   const double m = mean_finite(v, &n);
@@ -161,97 +111,6 @@ double std_finite(const std::vector<double>& v) {
   for (double x : v)
     if (std::isfinite(x)) s += (x - m) * (x - m);
   return std::sqrt(s / (n - 1));
-}
-
-/// The base sweep: grid axes, ties, fixed keys, and one grid surface per datum.
-struct BaseSweep {
-  std::vector<std::string> keys;
-  std::vector<std::vector<double>> axes;
-  std::map<std::string, std::string> tied, fixed;
-  std::vector<double> openings;
-  std::vector<RunRecord> records;
-  std::vector<std::map<std::string, double>> params;  ///< per record
-  int seeds_per_node = 1;  ///< distinct run.seed values (each node has every seed)
-};
-
-BaseSweep read_base_sweep(const std::string& dir) {
-  const Manifest m = read_manifest(dir);
-  const std::string csv = (fs::path(dir) / "results.csv").string();
-  if (!fs::exists(csv)) throw InputError(csv, "no results table (run `dem-sweep collect " + dir + "` first)");
-  const auto rows = read_results_csv(csv);
-  std::map<std::string, const RunRecord*> by_id;
-  for (const auto& r : rows) by_id[r.run_id] = &r;
-  BaseSweep b;
-  std::map<std::string, std::vector<std::string>> col;
-  for (const auto& row : m.rows) {
-    auto it = by_id.find(row.run_id);
-    if (it == by_id.end()) throw InputError(csv, "run " + row.run_id + " of the manifest is missing");
-    b.records.push_back(*it->second);
-    for (const auto& k : m.keys) col[k].push_back(row.set.count(k) ? row.set.at(k) : "");
-  }
-  if (!col.count(kSlotKey)) throw InputError(dir + "/manifest.csv", std::string("the sweep does not vary ") + kSlotKey);
-  std::vector<std::string> varying;
-  if (col.count(kSeedKey)) {
-    const std::set<std::string> seeds(col[kSeedKey].begin(), col[kSeedKey].end());
-    b.seeds_per_node = static_cast<int>(seeds.size());
-  }
-  for (const auto& k : m.keys) {
-    if (k == kSlotKey || k == kSeedKey) continue;
-    std::set<std::string> vals(col[k].begin(), col[k].end());
-    if (vals.size() == 1) { b.fixed[k] = *vals.begin(); continue; }
-    std::string tie;
-    for (const auto& j : varying)
-      if (col[j] == col[k]) { tie = j; break; }
-    if (!tie.empty()) { b.tied[k] = tie; continue; }
-    varying.push_back(k);
-  }
-  if (varying.empty()) throw InputError(dir + "/manifest.csv", "the base sweep varies no model parameter");
-  b.keys = varying;
-  for (const auto& k : b.keys) {
-    std::set<double> vals;
-    for (const auto& s : col[k]) vals.insert(to_number(s, dir + "/manifest.csv", k));
-    b.axes.emplace_back(vals.begin(), vals.end());
-  }
-  std::set<double> ops;
-  for (size_t r = 0; r < b.records.size(); ++r) {
-    std::map<std::string, double> p;
-    for (const auto& k : b.keys) p[k] = to_number(col[k][r], dir + "/manifest.csv", k);
-    b.params.push_back(p);
-    ops.insert(to_number(col[kSlotKey][r], dir + "/manifest.csv", kSlotKey));
-  }
-  b.openings.assign(ops.begin(), ops.end());
-  return b;
-}
-
-/// Grid surface of one observable at one opening; empty `v` with `why` when a node has no finite ok value.
-GridSurface grid_for(const BaseSweep& b, double slot, Observable o, std::string& why) {
-  GridSurface g;
-  g.axes = b.axes;
-  size_t total = 1;
-  for (const auto& a : b.axes) total *= a.size();
-  std::vector<std::vector<double>> node(total);
-  for (size_t r = 0; r < b.records.size(); ++r) {
-    if (!same_opening(b.records[r].slot_width_m, slot)) continue;
-    size_t idx = 0;
-    for (size_t k = 0; k < b.keys.size(); ++k) {
-      const auto& a = b.axes[k];
-      const size_t i = static_cast<size_t>(std::lower_bound(a.begin(), a.end(), b.params[r].at(b.keys[k])) - a.begin());
-      idx = idx * a.size() + i;
-    }
-    node[idx].push_back(value_of(b.records[r], o));
-  }
-  g.v.resize(total);
-  for (size_t i = 0; i < total; ++i) {
-    size_t n = 0;
-    g.v[i] = mean_finite(node[i], &n);
-    if (n == 0) {
-      why = node[i].empty() ? "the base sweep is not a full grid at this opening"
-                            : "a base-sweep node has no ok run with a finite value";
-      g.v.clear();
-      return g;
-    }
-  }
-  return g;
 }
 
 /// Mass loss and flow rate scatter in proportion to their value; angles by degrees.
@@ -348,7 +207,7 @@ class Loop {
   std::vector<FoldResult> folds_of(const Predict& pred, const std::vector<double>& flo, const std::vector<double>& fhi,
                                    std::vector<std::vector<double>>* xs) const;
   double heldout_rms(const std::vector<FoldResult>& folds, bool confirmed) const;
-  double surface_prediction(size_t i, const std::vector<double>& x) const { return surf_[i].eval(x); }
+  double surface_prediction(size_t i, const std::vector<double>& x) const { return surf_[i]->eval(x); }
   /// The base model: the base sweep's surface of each datum.
   Predict base_prediction() const {
     return [this](size_t i, const std::vector<double>& x) { return surface_prediction(i, x); };
@@ -360,8 +219,8 @@ class Loop {
   const BaseSweep base_;
   const size_t nk_;
   Diagnosis d_;
-  std::vector<GridSurface> surf_;  ///< the base sweep's surface of each datum
-  std::vector<double> lo_, hi_;    ///< the base grid's bounds
+  std::vector<std::unique_ptr<DatumSurface>> surf_;  ///< the base surrogate of each datum
+  std::vector<double> lo_, hi_;    ///< the base sweep's bounds (each key's smallest and largest value)
   std::vector<size_t> all_;        ///< every datum
   std::set<size_t> used_openings_;
   std::vector<double> theta0_;     ///< the base optimum on every opening
@@ -375,11 +234,13 @@ class Loop {
 
 Loop::Loop(const DiagnoseInputs& in)
     : in_(in), cfg_(read_diagnose_config(in.config_file)), meas_(read_measurements(in.measurements_file)),
-      base_(read_base_sweep(in.base_sweep_dir)), nk_(base_.keys.size()) {
+      base_(read_base_sweep(in.base_sweep_dirs, cfg_.surrogate.kind)), nk_(base_.keys.size()) {
   d_.config_file = in.config_file;
   d_.angle_delta = cfg_.angle_delta;
   d_.measurements_file = in.measurements_file;
-  d_.base_sweep_dir = in.base_sweep_dir;
+  d_.base_sweep_dirs = in.base_sweep_dirs;
+  d_.surrogate = cfg_.surrogate;
+  d_.base_runs = base_.records.size();
   d_.base_keys = base_.keys;
   for (size_t k = 0; k < base_.keys.size(); ++k) d_.base_axes[base_.keys[k]] = base_.axes[k];
   d_.tied = base_.tied;
@@ -466,9 +327,12 @@ void Loop::gather_data() {
     const auto& om = meas_.openings[oi];
     bool in_sweep = false;
     for (double o : base_.openings) in_sweep |= same_opening(o, om.slot_width_m);
-    if (!in_sweep)
-      throw InputError(in_.measurements_file, "opening " + value_text(om.slot_width_m) +
-                                                  " m is not in the base sweep " + in_.base_sweep_dir);
+    if (!in_sweep) {
+      std::string dirs;
+      for (const auto& dir : in_.base_sweep_dirs) dirs += (dirs.empty() ? "" : ", ") + dir;
+      throw InputError(in_.measurements_file,
+                       "opening " + value_text(om.slot_width_m) + " m is not in the base sweep " + dirs);
+    }
     d_.openings_m.push_back(om.slot_width_m);
     for (const auto& t : om.targets) {
       Datum x;
@@ -479,8 +343,8 @@ void Loop::gather_data() {
       x.half_width = t.half_width;
       if (!t.use) { d_.dropped.push_back(x.label() + ": use = false in the measurement file"); continue; }
       std::string why;
-      GridSurface g = grid_for(base_, om.slot_width_m, t.observable, why);
-      if (g.v.empty()) { d_.dropped.push_back(x.label() + ": " + why); continue; }
+      auto g = datum_surface(base_, om.slot_width_m, t.observable, cfg_.surrogate, why, &x.surrogate_loo);
+      if (!g) { d_.dropped.push_back(x.label() + ": " + why); continue; }
       x.sigma = t.half_width;  // provisional scale for the first base fit; replaced after the noise runs
       d_.data.push_back(x);
       surf_.push_back(std::move(g));
@@ -531,7 +395,7 @@ void Loop::set_error_scales() {
     pooled[x.observable].second += 1;
   }
   std::vector<Datum> kept;
-  std::vector<GridSurface> kept_surf;
+  std::vector<std::unique_ptr<DatumSurface>> kept_surf;
   for (size_t i = 0; i < d_.data.size(); ++i) {
     auto& x = d_.data[i];
     std::vector<double> v;

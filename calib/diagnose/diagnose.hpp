@@ -2,14 +2,16 @@
 /// The discrepancy loop (docs/diagnose.md): what the best base-model fit gets wrong, which candidate extension
 /// of the contact model explains it, and how much the extension lowers the held-out error.
 ///
-/// Data flow: measurement file + base sweep (dem-sweep folder) -> base surrogate (multilinear on the sweep's grid)
-/// -> base fit -> noise runs at the base optimum (seed scatter) -> one small sweep per candidate at the base
-/// optimum (its extra parameter) -> leave-one-opening-out fits of base and extended models -> confirmation runs
-/// at the fitted points of the held-out openings -> named cause (or none) -> report.md, report.json, figure.
+/// Data flow: measurement file + base sweep (dem-sweep folders) -> base surrogate (multilinear on the sweep's grid,
+/// or a GP emulator over any design: base_surrogate.hpp) -> base fit -> noise runs at the base optimum (seed
+/// scatter) -> one small sweep per candidate at the base optimum (its extra parameter) -> leave-one-opening-out
+/// fits of base and extended models -> confirmation runs at the fitted points of the held-out openings -> named
+/// cause (or none) -> report.md, report.json, figure.
 #include <map>
 #include <string>
 #include <vector>
 
+#include "calib/diagnose/base_surrogate.hpp"
 #include "calib/sweep/runner.hpp"
 #include "calib/table/angles_bridge.hpp"
 #include "calib/table/measurements.hpp"
@@ -62,6 +64,7 @@ struct DiagnoseConfig {
   double rel_noise_floor = 0.02;  ///< error scale at least this fraction of |measured| (mass) ...
   double abs_noise_floor_deg = 0.5;  ///< ... or this many degrees (angles)
   AngleDelta angle_delta = AngleDelta::per_opening;
+  SurrogateOptions surrogate;  ///< [surrogate]: the base model's surrogate (grid surface or GP emulator)
   int confirm_top = 1;  ///< how many of the best-ranked candidates the confirmation runs test ([decision])
   /// Seed scatter in the confirmed errors' sigma ([decision] confirm_scatter): `base_optimum` (the noise runs', for
   /// every model) or `own_runs` (each model's own confirmation runs, pooled per observable).
@@ -100,6 +103,7 @@ struct Datum {
   double rep_var_of_mean = 0;       ///< rep_scatter^2 / reps: the measured mean's variance (0 without rep_std)
   double rep_scatter = 0;           ///< measured repetition scatter, pooled per observable over the openings
   bool rep_scatter_pooled = false;  ///< false: the file gives no rep_std (the measurement term is 0)
+  SurrogateLoo surrogate_loo;       ///< gp: the leave-one-out check of this datum's base surrogate
   std::string label() const;  ///< "mass_loss_kg@0.05"
 };
 
@@ -145,8 +149,11 @@ enum class Finding {
 const char* to_string(Finding f);  ///< "explained", "unexplained" or "consistent"
 
 struct Diagnosis {
-  std::string measurements_file, base_sweep_dir, config_file;
-  std::vector<std::string> base_keys;    ///< parameters of the base sweep's grid
+  std::string measurements_file, config_file;
+  std::vector<std::string> base_sweep_dirs;  ///< the base sweep's folders (several merged: kind gp)
+  SurrogateOptions surrogate;                ///< the base surrogate used
+  size_t base_runs = 0;                      ///< runs of the base design (every folder)
+  std::vector<std::string> base_keys;    ///< parameters of the base sweep (its varying keys)
   std::map<std::string, std::vector<double>> base_axes;
   std::map<std::string, std::string> tied;  ///< key -> key it equals in the base sweep (AED = CED)
   std::map<std::string, std::string> fixed;  ///< keys constant over the base sweep
@@ -157,7 +164,7 @@ struct Diagnosis {
   AngleDelta angle_delta = AngleDelta::per_opening;  ///< how the candidates' angle changes were estimated
   ModelFit base_all;                     ///< base model refitted to every opening with the noise scales
   std::vector<double> noise_mean, noise_std;  ///< per datum, from the noise runs at the base optimum
-  int base_seeds_per_node = 1;                ///< seeds averaged at each base-sweep node (the surrogate's n)
+  int base_seeds_per_node = 1;  ///< the surrogate's n: seeds per grid node, or (gp) the fewest runs at one point
   int confirm_seeds_per_point = 1;            ///< seeds averaged per confirmation point (the confirmed n)
   std::vector<double> surrogate_at_optimum;   ///< base surrogate at the optimum (vs noise_mean: surrogate error)
   std::vector<FoldResult> base_folds;
@@ -178,7 +185,9 @@ struct Diagnosis {
 };
 
 struct DiagnoseInputs {
-  std::string config_file, measurements_file, base_sweep_dir, out_dir;
+  std::string config_file, measurements_file;
+  std::vector<std::string> base_sweep_dirs;  ///< one dem-sweep folder, or (kind gp) several merged into one design
+  std::string out_dir;
   RunOptions run;
 };
 

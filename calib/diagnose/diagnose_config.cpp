@@ -86,6 +86,42 @@ std::map<std::string, std::string> key_values(const toml::node* n, const std::st
   return out;
 }
 
+/// The word at t[key], one of `allowed` (`def` when absent). Throws InputError naming the line, the key and the
+/// words allowed.
+std::string word(const toml::table& t, const char* key, const std::string& def,
+                 const std::vector<std::string>& allowed, const std::string& file, const std::string& ctx) {
+  const toml::node* n = t.get(key);
+  if (!n) return def;
+  const auto v = n->value<std::string>();
+  const std::string line = "line " + std::to_string(n->source().begin.line) + ": ";
+  if (!v) throw InputError(file, line + ctx + "." + key + " must be a string");
+  std::string list;
+  for (const auto& a : allowed) {
+    if (a == *v) return *v;
+    list += (list.empty() ? "" : ", ") + a;
+  }
+  throw InputError(file, line + ctx + "." + key + " = \"" + *v + "\" (allowed: " + list + ")");
+}
+
+/// [surrogate]: kind grid (multilinear on a full grid) or gp, and the GP's mean and kernel.
+SurrogateOptions surrogate(const toml::table& root, const std::string& path) {
+  SurrogateOptions o;
+  const toml::node* node = root.get("surrogate");
+  if (!node) return o;
+  const toml::table* t = node->as_table();
+  if (!t) throw InputError(path, "line " + std::to_string(node->source().begin.line) + ": surrogate must be a table");
+  check_keys(*t, {"kind", "mean", "kernel"}, path, "surrogate");
+  const bool gp = word(*t, "kind", "grid", {"grid", "gp"}, path, "surrogate") == "gp";
+  o.kind = gp ? SurrogateKind::gp : SurrogateKind::grid;
+  for (const char* k : {"mean", "kernel"})
+    if (const toml::node* n = t->get(k); n && o.kind == SurrogateKind::grid)
+      throw InputError(path, "line " + std::to_string(n->source().begin.line) + ": surrogate." + k +
+                                 " applies to kind = \"gp\" only (kind is \"grid\")");
+  o.mean = parse_gp_mean(word(*t, "mean", "linear", {"linear", "constant"}, path, "surrogate"));
+  o.kernel = parse_gp_kernel(word(*t, "kernel", "matern52", {"matern52", "sqexp"}, path, "surrogate"));
+  return o;
+}
+
 /// [[out_of_family]]: each a name and the case keys it changes. A key a candidate varies or switches on, or a key of
 /// the [synth] truth (a base parameter the fit moves), would make the effect a member of the family: refused.
 std::vector<OutOfFamily> out_of_family(const toml::table& root, const DiagnoseConfig& c, const std::string& path) {
@@ -131,8 +167,8 @@ std::vector<OutOfFamily> out_of_family(const toml::table& root, const DiagnoseCo
 DiagnoseConfig read_diagnose_config(const std::string& path) {
   const toml::table root = read_toml_file(path, "diagnosis file");
   check_keys(root,
-             {"base_case", "seeds", "decision", "noise_floor", "angles", "delta", "candidate", "out_of_family",
-              "synth"},
+             {"base_case", "seeds", "decision", "noise_floor", "angles", "delta", "surrogate", "candidate",
+              "out_of_family", "synth"},
              path, "");
   DiagnoseConfig c;
   c.source = path;
@@ -210,6 +246,7 @@ DiagnoseConfig read_diagnose_config(const std::string& path) {
       else throw InputError(path, line + "delta.angles = \"" + *v + "\" (allowed: per_opening, mean, linear)");
     }
   }
+  c.surrogate = surrogate(root, path);
   const toml::array* cands = root["candidate"].as_array();
   if (!cands || cands->empty()) throw InputError(path, "no [[candidate]] tables");
   std::set<std::string> names;

@@ -144,6 +144,33 @@ void plot_errors(const Diagnosis& d, const std::string& base, dd::io::OutputSet*
   }, outputs);
 }
 
+bool is_gp(const Diagnosis& d) { return d.surrogate.kind == SurrogateKind::gp; }
+
+/// What the base surrogate is, for the report's head.
+std::string surrogate_text(const Diagnosis& d) {
+  if (!is_gp(d)) return "multilinear surface on the base sweep's grid (`surrogate.kind = \"grid\"`)";
+  return std::string("GP emulator over the base design (`surrogate.kind = \"gp\"`): ") + to_string(d.surrogate.mean) +
+         " mean, " + to_string(d.surrogate.kernel) +
+         " kernel, inputs scaled to [0, 1] over each key's range in the design, nugget by maximum likelihood; the "
+         "prediction is the mean of the latent response";
+}
+
+/// gp: the leave-one-out table of each datum's surrogate.
+void loo_table(const Diagnosis& d, std::ostream& md) {
+  md << "\nLeave-one-out check of the GP surrogate: each base run at the datum's opening predicted from the others "
+        "(standardised error z = (run - prediction) / its predictive sd, the nugget included); a calibrated "
+        "emulator has an RMS z near 1 and about 95 % of z within +-2.\n\n"
+        "| datum | runs | RMS z | within +-2 |\n|---|---|---|---|\n";
+  for (const auto& x : d.data)
+    md << "| " << x.label() << " | " << x.surrogate_loo.runs << " | " << fmt(x.surrogate_loo.rms_z, "%.2f") << " | "
+       << fmt(100 * x.surrogate_loo.within_2, "%.0f") << " % |\n";
+}
+
+std::string loo_json(const SurrogateLoo& l) {
+  return "{\"runs\": " + std::to_string(l.runs) + ", \"rms_z\": " + json_num(l.rms_z) +
+         ", \"within_2\": " + json_num(l.within_2) + "}";
+}
+
 /// One sentence for people: what the finding means for the base model and the candidates.
 std::string finding_sentence(const Diagnosis& d) {
   const std::string e0 = "confirmed held-out error " + fmt(d.base_confirmed_error, "%.2f") + " noise units";
@@ -173,9 +200,12 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
   // Markdown.
   std::ostringstream md;
   md << "# Discrepancy diagnosis\n\n";
-  md << "- measurements: `" << d.measurements_file << "`\n- base sweep: `" << d.base_sweep_dir << "` (grid over ";
+  md << "- measurements: `" << d.measurements_file << "`\n- base sweep: ";
+  for (size_t k = 0; k < d.base_sweep_dirs.size(); ++k) md << (k ? ", " : "") << "`" << d.base_sweep_dirs[k] << "`";
+  md << " (" << d.base_runs << (is_gp(d) ? " runs over " : " runs; grid over ");
   for (size_t k = 0; k < d.base_keys.size(); ++k) md << (k ? ", " : "") << "`" << d.base_keys[k] << "`";
-  md << ")\n- diagnosis file: `" << d.config_file << "`\n- solver runs started by this call: " << d.solver_runs << "\n\n";
+  md << ")\n- base surrogate: " << surrogate_text(d) << "\n- diagnosis file: `" << d.config_file
+     << "`\n- solver runs started by this call: " << d.solver_runs << "\n\n";
   md << "## Finding: **" << to_string(d.finding) << "**\n\n" << finding_sentence(d) << "\n\n";
   md << "## Named cause: **" << d.named_cause << "**\n\n" << d.verdict << "\n\n";
   md << "## What the best base fit gets wrong\n\n";
@@ -186,7 +216,10 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
   md << "\nNoise scales: sigma = sqrt(s_meas^2 / reps + s_sim^2 / n), the standard error of an n-seed mean prediction "
         "against the measured mean. s_meas is the measured repetition scatter pooled per observable over the openings "
         "(0 where the file gives no rep_std), s_sim the seed scatter of the noise runs; n = "
-     << d.base_seeds_per_node << " (seeds per base-sweep node: surrogate errors) or " << d.confirm_seeds_per_point
+     << d.base_seeds_per_node
+     << (is_gp(d) ? " (the fewest runs at one point of the base design: surrogate errors) or "
+                  : " (seeds per base-sweep node: surrogate errors) or ")
+     << d.confirm_seeds_per_point
      << " (confirmation seeds: confirmed errors); the table's error / noise uses n = the noise runs.\n";
   md << "\n| observable | measured | simulated (mean of noise runs) | relative error | within +-band | error / noise |"
         " seed scatter s_sim | repetition scatter s_meas | sigma (surrogate) | sigma (confirmed) |\n"
@@ -258,10 +291,12 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
     if (best) md << "; " << best->candidate.name << " " << params_text(best->folds[f].fit.params);
     md << "\n";
   }
-  md << "\nSurrogate check at the base optimum (grid surface vs mean of the noise runs):\n\n";
+  md << "\nSurrogate check at the base optimum (" << (is_gp(d) ? "GP mean" : "grid surface")
+     << " vs mean of the noise runs):\n\n";
   for (size_t i = 0; i < d.data.size(); ++i)
     md << "- " << d.data[i].label() << ": " << fmt(d.surrogate_at_optimum[i], "%.4g") << " vs "
        << fmt(d.noise_mean[i], "%.4g") << " +- " << fmt(d.noise_std[i], "%.2g") << "\n";
+  if (is_gp(d)) loo_table(d, md);
   dd::io::OutputSet outputs;  // report.md, report.json and the figure together or not at all
   write_text_atomic((fs::path(dir) / "report.md").string(), md.str(), &outputs);
 
@@ -271,6 +306,14 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
      << json_quote(d.named_cause) << ",\n  \"verdict\": " << json_quote(d.verdict)
      << ",\n  \"gain_pct\": " << json_num(d.gain_pct) << ",\n  \"solver_runs\": " << d.solver_runs
      << ",\n  \"angle_delta\": " << json_quote(to_string(d.angle_delta))
+     << ",\n  \"surrogate\": {\"kind\": " << json_quote(to_string(d.surrogate.kind))
+     << (is_gp(d) ? ", \"mean\": " + json_quote(to_string(d.surrogate.mean)) + ", \"kernel\": " +
+                        json_quote(to_string(d.surrogate.kernel))
+                  : std::string())
+     << ", \"base_runs\": " << d.base_runs << ", \"seeds_per_node\": " << d.base_seeds_per_node
+     << "},\n  \"base_sweeps\": [";
+  for (size_t k = 0; k < d.base_sweep_dirs.size(); ++k) js << (k ? ", " : "") << json_quote(d.base_sweep_dirs[k]);
+  js << "]"
      << ",\n  \"base\": {\"optimum\": " << params_json(d.optimum) << ", \"params\": " << params_json(d.base_all.params)
      << ", \"heldout_error\": "
      << json_num(d.base_heldout_error) << ", \"confirmed_error\": " << json_num(d.base_confirmed_error)
@@ -291,7 +334,8 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
        << ", \"simulated\": " << json_num(d.noise_mean[i]) << ", \"sim_seed_std\": " << json_num(d.noise_std[i])
        << ", \"rel_error\": " << json_num((d.noise_mean[i] - x.measured) / std::abs(x.measured))
        << ", \"within_tolerance\": " << (std::abs(d.noise_mean[i] - x.measured) <= x.half_width ? "true" : "false")
-       << "}" << (i + 1 < d.data.size() ? "," : "") << "\n";
+       << (is_gp(d) ? ", \"surrogate_loo\": " + loo_json(x.surrogate_loo) : std::string()) << "}"
+       << (i + 1 < d.data.size() ? "," : "") << "\n";
   }
   js << "  ],\n  \"dropped\": [";
   for (size_t i = 0; i < d.dropped.size(); ++i) js << (i ? ", " : "") << json_quote(d.dropped[i]);
