@@ -5,11 +5,15 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 
 #include "calib/diagnose/diagnose.hpp"
 #include "calib/errors.hpp"
 #include "calib/sweep/collect.hpp"
+#include "calib/sweep/manifest.hpp"
+#include "calib/sweep/sampling.hpp"
 #include "calib/table/measurements.hpp"
+#include "calib/table/results_table.hpp"
 #include "tests/calib/test_files.hpp"
 
 using namespace dd::calib;
@@ -362,4 +366,198 @@ TEST_CASE("diagnosis file: decision.confirm_sigma is noise or with_fit and the f
   REQUIRE(fake.candidates.size() == 2);
   CHECK(fake.out_of_family.at(0).name == "wall_friction");
   CHECK_FALSE(read_diagnose_config(std::string(DD_SOURCE_DIR) + "/data/diagnose/diagnose.toml").confirm_sigma_with_fit);
+}
+
+TEST_CASE("diagnosis file: [surrogate] is grid by default, gp with its mean and kernel, bad words name the key",
+          "[diagnose]") {
+  const fs::path d = fresh("surrogate_config");
+  write(d / "case.toml", "# not read by the parser\n");
+  const std::string head = "base_case = \"case.toml\"\n";
+  const std::string cand = "\n[[candidate]]\nname = \"x\"\nkey = \"contact.y\"\nlevels = [1]\n";
+  const DiagnoseConfig dflt = read_diagnose_config(write(d / "dflt.toml", head + cand));
+  CHECK(dflt.surrogate.kind == SurrogateKind::grid);
+  for (const char* f : {"diagnose.toml", "diagnose_ci.toml", "paper_diagnose.toml"})  // the shipped files keep grid
+    CHECK(read_diagnose_config(std::string(DD_SOURCE_DIR) + "/data/diagnose/" + f).surrogate.kind ==
+          SurrogateKind::grid);
+  const DiagnoseConfig gp = read_diagnose_config(write(d / "gp.toml", head + "[surrogate]\nkind = \"gp\"\n" + cand));
+  CHECK(gp.surrogate.kind == SurrogateKind::gp);
+  CHECK(gp.surrogate.mean == GpMean::linear);
+  CHECK(gp.surrogate.kernel == GpKernel::matern52);
+  const DiagnoseConfig gp2 = read_diagnose_config(
+      write(d / "gp2.toml", head + "[surrogate]\nkind = \"gp\"\nmean = \"constant\"\nkernel = \"sqexp\"\n" + cand));
+  CHECK(gp2.surrogate.mean == GpMean::constant);
+  CHECK(gp2.surrogate.kernel == GpKernel::sqexp);
+  auto err = [&](const std::string& name, const std::string& table) {
+    return error_of([&] { read_diagnose_config(write(d / name, head + "[surrogate]\n" + table + cand)); });
+  };
+  CHECK_THAT(err("kind.toml", "kind = \"kriging\"\n"), Catch::Contains("kind.toml") && Catch::Contains("line 3") &&
+                                                          Catch::Contains("surrogate.kind = \"kriging\"") &&
+                                                          Catch::Contains("allowed: grid, gp"));
+  CHECK_THAT(err("mean.toml", "kind = \"gp\"\nmean = \"quadratic\"\n"),
+             Catch::Contains("line 4") && Catch::Contains("surrogate.mean") &&
+                 Catch::Contains("allowed: linear, constant"));
+  CHECK_THAT(err("kernel.toml", "kind = \"gp\"\nkernel = 3\n"), Catch::Contains("surrogate.kernel must be a string"));
+  CHECK_THAT(err("gridmean.toml", "mean = \"linear\"\n"),
+             Catch::Contains("surrogate.mean applies to kind = \"gp\" only"));
+  CHECK_THAT(err("unknown.toml", "kind = \"gp\"\nnugget = 0.1\n"),
+             Catch::Contains("unknown key 'surrogate.nugget'") && Catch::Contains("allowed: kernel, kind, mean"));
+}
+
+namespace {
+
+const char* kMuR = "contact.rolling_friction";
+const char* kCed = "contact.ced_j_m3";
+
+/// A run of the hand-written sweeps below: mu_r, CED (AED tied to it, wall friction fixed), opening, seed (< 0:
+/// none, as dem-calibrate's runs that are not replicates).
+Assignment run_at(double mu_r, double ced, double slot, int seed = -1) {
+  Assignment a{{kMuR, value_text(mu_r)}, {kCed, value_text(ced)}, {"walls.aed_j_m3", value_text(ced)},
+               {"walls.friction", "0.41"}, {"apparatus.slot_width_m", value_text(slot)}};
+  if (seed >= 0) a["run.seed"] = std::to_string(seed);
+  return a;
+}
+
+/// The plane every hand-written run's mass loss follows, kg.
+double plane(double mu_r, double ced) { return 2 + 3 * mu_r - 4e-6 * ced; }
+
+/// A dem-sweep folder (manifest.csv, results.csv) of `runs`, each ok with the mass loss of `plane`.
+std::string sweep_folder(const fs::path& dir, const std::vector<Assignment>& runs) {
+  std::vector<PlannedRun> planned;
+  std::vector<RunRecord> recs;
+  for (const auto& a : runs) {
+    planned.push_back({run_id_of(a), a});
+    RunRecord r;
+    r.run_id = planned.back().run_id;
+    r.status = RunStatus::ok;
+    r.slot_width_m = std::stod(a.at("apparatus.slot_width_m"));
+    r.mass_loss_kg = plane(std::stod(a.at(kMuR)), std::stod(a.at(kCed)));
+    recs.push_back(r);
+  }
+  plan_rows((dir / "case.toml").string(), planned, dir.string(), "test");
+  write_results_csv((dir / "results.csv").string(), recs);
+  return dir.string();
+}
+
+/// Latin-hypercube points over mu_r [0.1, 0.6] x CED [0, 4e5].
+std::vector<std::pair<double, double>> scattered(int n, std::uint64_t seed) {
+  std::vector<std::pair<double, double>> p;
+  for (const auto& u : latin_hypercube(n, 2, seed)) p.emplace_back(0.1 + 0.5 * u[0], 4e5 * u[1]);
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("GP base surrogate: a linear-mean GP reproduces an exactly linear response over a scattered design",
+          "[diagnose]") {
+  // Closed form: with a linear mean the GLS trend of data on a plane is the plane itself, the residuals are zero,
+  // and the GP mean is the plane everywhere, up to rounding (the tolerance: 1e-8 kg on values of 0.7-3.8 kg). A
+  // constant-mean GP only approximates the plane between the runs: the tolerance tells the two apart.
+  const fs::path d = fresh("gp_plane");
+  std::vector<Assignment> runs;
+  for (const auto& [m, c] : scattered(14, 5)) runs.push_back(run_at(m, c, 0.1));
+  const BaseSweep b = read_base_sweep({sweep_folder(d, runs)}, SurrogateKind::gp);
+  REQUIRE(b.keys == std::vector<std::string>{kCed, kMuR});  // the manifest's key order; AED tied, friction fixed
+  CHECK(b.tied.at("walls.aed_j_m3") == kCed);
+  CHECK(b.fixed.at("walls.friction") == "0.41");
+  CHECK(b.seeds_per_node == 1);
+  SurrogateOptions so;
+  so.kind = SurrogateKind::gp;
+  std::string why;
+  SurrogateLoo loo;
+  const auto s = datum_surface(b, 0.1, Observable::mass_loss, so, why, &loo);
+  REQUIRE(s);
+  CHECK(why.empty());
+  CHECK(loo.runs == 14);
+  std::vector<std::pair<double, double>> probes = scattered(40, 9);  // off the design's points
+  for (double m : {b.axes[1].front(), b.axes[1].back()})
+    for (double c : {b.axes[0].front(), b.axes[0].back()}) probes.emplace_back(m, c);  // the box's corners
+  auto worst = [&](const DatumSurface& g) {
+    double e = 0;
+    for (const auto& [m, c] : probes) e = std::max(e, std::abs(g.eval({c, m}) - plane(m, c)));
+    return e;
+  };
+  CHECK(worst(*s) < 1e-8);
+  SurrogateOptions constant = so;
+  constant.mean = GpMean::constant;
+  const auto sc = datum_surface(b, 0.1, Observable::mass_loss, constant, why);
+  REQUIRE(sc);
+  INFO("largest errors: linear mean " << worst(*s) << " kg, constant mean " << worst(*sc) << " kg");
+  CHECK(worst(*sc) > 1e-6);
+  // The same design refused by the grid surrogate, the reason named; too few runs for the GP drop the datum.
+  CHECK_THAT(error_of([&] { read_base_sweep({d.string()}, SurrogateKind::grid); }),
+             Catch::Contains("manifest.csv") && Catch::Contains("not a full grid") &&
+                 Catch::Contains("runs at 14 of the 196 nodes") && Catch::Contains("kind = \"gp\""));
+  const fs::path few = fresh("gp_few");
+  std::vector<Assignment> five(runs.begin(), runs.begin() + 5);
+  const BaseSweep bf = read_base_sweep({sweep_folder(few, five)}, SurrogateKind::gp);
+  CHECK_FALSE(datum_surface(bf, 0.1, Observable::mass_loss, so, why));
+  CHECK_THAT(why, Catch::Contains("needs 6 ok runs") && Catch::Contains("has 5"));
+}
+
+TEST_CASE("base sweep: a calibration's waves and confirmation runs merge into one design, mismatches name both",
+          "[diagnose]") {
+  // dem-calibrate's layout (calib/calibrate/calibration.cpp): DIR/wave<k> and DIR/confirm are dem-sweep folders;
+  // a wave's points run once at every opening without run.seed, its first points again with each replicate seed;
+  // the confirmation runs are one point with several seeds.
+  const fs::path d = fresh("merge");
+  const std::vector<double> openings{0.1, 0.12};
+  auto wave = [&](const std::string& name, std::uint64_t seed, int points, int replicated) {
+    std::vector<Assignment> runs;
+    const auto p = scattered(points, seed);
+    for (const auto& [m, c] : p)
+      for (double w : openings) runs.push_back(run_at(m, c, w));
+    for (int i = 0; i < replicated; ++i)
+      for (int s : {1, 2})
+        for (double w : openings) runs.push_back(run_at(p[size_t(i)].first, p[size_t(i)].second, w, s));
+    return sweep_folder(d / name, runs);
+  };
+  const std::string w1 = wave("wave1", 1, 8, 2), w2 = wave("wave2", 2, 6, 0);
+  std::vector<Assignment> conf;
+  for (int s : {21, 22, 23})
+    for (double w : openings) conf.push_back(run_at(0.3, 1.5e5, w, s));
+  const std::string c = sweep_folder(d / "confirm", conf);
+  const BaseSweep b = read_base_sweep({w1, w2, c}, SurrogateKind::gp);
+  CHECK(b.records.size() == (8 * 2 + 2 * 2 * 2) + 6 * 2 + 3 * 2);
+  CHECK(b.dirs == std::vector<std::string>{w1, w2, c});
+  CHECK(b.keys == std::vector<std::string>{kCed, kMuR});
+  CHECK(b.tied.at("walls.aed_j_m3") == kCed);
+  CHECK(b.axes[1].size() == 8 + 6 + 1);  // distinct mu_r values of the three folders
+  CHECK(b.seeds_per_node == 1);          // most points run once
+  CHECK(b.openings == openings);
+  // The confirmation folder first: the reference is the first folder that varies a key.
+  CHECK(read_base_sweep({c, w1}, SurrogateKind::gp).records.size() == 3 * 2 + 8 * 2 + 8);
+  // A replicated design: every point twice at each opening.
+  std::vector<Assignment> twice;
+  for (const auto& [m, cc] : scattered(7, 3))
+    for (int s : {1, 2}) twice.push_back(run_at(m, cc, 0.1, s));
+  CHECK(read_base_sweep({sweep_folder(d / "twice", twice)}, SurrogateKind::gp).seeds_per_node == 2);
+  // Mismatches: another varying key, a broken tie, another fixed value, another set of keys; and kind grid.
+  auto other = [&](const std::string& name, const std::function<void(Assignment&)>& change) {
+    std::vector<Assignment> runs;
+    for (const auto& [m, cc] : scattered(6, 4)) {
+      runs.push_back(run_at(m, cc, 0.1));
+      change(runs.back());
+    }
+    return sweep_folder(d / name, runs);
+  };
+  const std::string mu_pp = other("mu_pp", [](Assignment& a) {
+    a["contact.friction_pp"] = a.at(kMuR);
+    a[kMuR] = "0.3";
+  });
+  const std::string untied = other("untied", [](Assignment& a) { a["walls.aed_j_m3"] = "0"; });
+  const std::string walls = other("walls", [](Assignment& a) { a["walls.friction"] = "0.8"; });
+  const std::string extra = other("extra", [](Assignment& a) { a["contact.capillary_model"] = "willett"; });
+  const std::string e1 = error_of([&] { read_base_sweep({w1, mu_pp}, SurrogateKind::gp); });
+  CHECK_THAT(e1, Catch::Contains(mu_pp + ": cannot be merged with the base sweep " + w1) &&
+                     Catch::Contains("contact.friction_pp"));
+  CHECK_THAT(error_of([&] { read_base_sweep({w1, untied}, SurrogateKind::gp); }),
+             Catch::Contains(untied) && Catch::Contains(w1) && Catch::Contains("walls.aed_j_m3"));
+  CHECK_THAT(error_of([&] { read_base_sweep({w1, walls}, SurrogateKind::gp); }),
+             Catch::Contains(walls) && Catch::Contains(w1) && Catch::Contains("walls.friction = 0.8") &&
+                 Catch::Contains("fixes it at 0.41"));
+  CHECK_THAT(error_of([&] { read_base_sweep({w1, extra}, SurrogateKind::gp); }),
+             Catch::Contains(extra) && Catch::Contains(w1) && Catch::Contains("contact.capillary_model"));
+  CHECK_THAT(error_of([&] { read_base_sweep({w1, w2}, SurrogateKind::grid); }),
+             Catch::Contains(w1) && Catch::Contains(w2) && Catch::Contains("not a grid") &&
+                 Catch::Contains("kind = \"gp\""));
 }
