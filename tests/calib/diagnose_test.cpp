@@ -5,7 +5,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <random>
 
 #include "calib/diagnose/diagnose.hpp"
 #include "calib/errors.hpp"
@@ -531,7 +530,7 @@ TEST_CASE("base sweep: a calibration's waves and confirmation runs merge into on
   for (const auto& [m, cc] : scattered(7, 3))
     for (int s : {1, 2}) twice.push_back(run_at(m, cc, 0.1, s));
   CHECK(read_base_sweep({sweep_folder(d / "twice", twice)}, SurrogateKind::gp).seeds_per_node == 2);
-  // Mismatches: another varying key, a broken tie, another fixed value, another set of keys; and kind grid.
+  // Mismatches: fewer varying keys, a broken tie, another fixed value, another set of keys; and kind grid.
   auto other = [&](const std::string& name, const std::function<void(Assignment&)>& change) {
     std::vector<Assignment> runs;
     for (const auto& [m, cc] : scattered(6, 4)) {
@@ -540,16 +539,14 @@ TEST_CASE("base sweep: a calibration's waves and confirmation runs merge into on
     }
     return sweep_folder(d / name, runs);
   };
-  const std::string mu_pp = other("mu_pp", [](Assignment& a) {
-    a["contact.friction_pp"] = a.at(kMuR);
-    a[kMuR] = "0.3";
-  });
+  const std::string one_key = other("one_key", [](Assignment& a) { a[kMuR] = "0.3"; });
   const std::string untied = other("untied", [](Assignment& a) { a["walls.aed_j_m3"] = "0"; });
   const std::string walls = other("walls", [](Assignment& a) { a["walls.friction"] = "0.8"; });
   const std::string extra = other("extra", [](Assignment& a) { a["contact.capillary_model"] = "willett"; });
-  const std::string e1 = error_of([&] { read_base_sweep({w1, mu_pp}, SurrogateKind::gp); });
-  CHECK_THAT(e1, Catch::Contains(mu_pp + ": cannot be merged with the base sweep " + w1) &&
-                     Catch::Contains("contact.friction_pp"));
+  CHECK_THAT(error_of([&] { read_base_sweep({w1, one_key}, SurrogateKind::gp); }),
+             Catch::Contains(one_key + ": cannot be merged with the base sweep " + w1) &&
+                 Catch::Contains("it varies contact.ced_j_m3; ties walls.aed_j_m3 = contact.ced_j_m3, the other "
+                                 "varies contact.ced_j_m3, contact.rolling_friction"));
   CHECK_THAT(error_of([&] { read_base_sweep({w1, untied}, SurrogateKind::gp); }),
              Catch::Contains(untied) && Catch::Contains(w1) && Catch::Contains("walls.aed_j_m3"));
   CHECK_THAT(error_of([&] { read_base_sweep({w1, walls}, SurrogateKind::gp); }),
