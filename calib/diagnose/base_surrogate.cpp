@@ -254,6 +254,24 @@ BaseSweep read_base_sweep(const std::vector<std::string>& dirs, SurrogateKind ki
   return b;
 }
 
+void check_log_keys(const BaseSweep& b, const SurrogateOptions& so, const std::string& config_file) {
+  for (const auto& key : so.log_keys) {
+    const auto it = std::find(b.keys.begin(), b.keys.end(), key);
+    const std::string head = "surrogate.log_keys: '" + key + "' ";
+    if (it == b.keys.end()) {
+      const std::string role = b.tied.count(key)    ? "; it is tied to " + b.tied.at(key)
+                               : b.fixed.count(key) ? "; it is fixed at " + b.fixed.at(key)
+                                                    : "";
+      throw InputError(config_file, head + "is not a key the base design of " + joined(b.dirs) + " varies" + role +
+                                        " (allowed: " + joined(b.keys) + ")");
+    }
+    const double lo = b.axes[static_cast<size_t>(it - b.keys.begin())].front();
+    if (!(lo > 0))
+      throw InputError(config_file, head + "takes the value " + value_text(lo) + " in the base design of " +
+                                        joined(b.dirs) + " (allowed: keys whose values are all > 0)");
+  }
+}
+
 namespace {
 
 /// Multilinear interpolation on a tensor grid (last axis fastest), clamped to the grid's box.
@@ -319,22 +337,41 @@ std::unique_ptr<DatumSurface> grid_for(const BaseSweep& b, double slot, Observab
   return g;
 }
 
-/// The mean of a GP's latent response; inputs scaled to [0, 1] over [lo, hi] of each key.
-class GpSurface final : public DatumSurface {
- public:
-  GpSurface(Gp gp, std::vector<double> lo, std::vector<double> hi)
-      : gp_(std::move(gp)), lo_(std::move(lo)), hi_(std::move(hi)) {}
-  double eval(const std::vector<double>& x) const override { return gp_.predict_mean(unit(x, lo_, hi_)); }
-  static Eigen::VectorXd unit(const std::vector<double>& x, const std::vector<double>& lo,
-                              const std::vector<double>& hi) {
+/// The map of base-key values to the unit cube: u = (v - lo) / (hi - lo), v = x or (log keys) log10 x, with lo
+/// and hi the ends of each key's axis in the same units.
+struct UnitScale {
+  std::vector<double> lo, hi;
+  std::vector<bool> log;
+  Eigen::VectorXd operator()(const std::vector<double>& x) const {
     Eigen::VectorXd u(static_cast<Eigen::Index>(lo.size()));  // x may carry more (a candidate's strength)
-    for (size_t k = 0; k < lo.size(); ++k) u(static_cast<Eigen::Index>(k)) = (x[k] - lo[k]) / (hi[k] - lo[k]);
+    for (size_t k = 0; k < lo.size(); ++k) {
+      const double v = log[k] ? std::log10(x[k]) : x[k];
+      u(static_cast<Eigen::Index>(k)) = (v - lo[k]) / (hi[k] - lo[k]);
+    }
     return u;
   }
+};
+
+UnitScale unit_scale(const BaseSweep& b, const SurrogateOptions& so) {
+  UnitScale s;
+  for (size_t k = 0; k < b.keys.size(); ++k) {
+    const bool lg = std::find(so.log_keys.begin(), so.log_keys.end(), b.keys[k]) != so.log_keys.end();
+    s.log.push_back(lg);
+    s.lo.push_back(lg ? std::log10(b.axes[k].front()) : b.axes[k].front());
+    s.hi.push_back(lg ? std::log10(b.axes[k].back()) : b.axes[k].back());
+  }
+  return s;
+}
+
+/// The mean of a GP's latent response over the unit cube of UnitScale.
+class GpSurface final : public DatumSurface {
+ public:
+  GpSurface(Gp gp, UnitScale scale) : gp_(std::move(gp)), scale_(std::move(scale)) {}
+  double eval(const std::vector<double>& x) const override { return gp_.predict_mean(scale_(x)); }
 
  private:
   Gp gp_;
-  std::vector<double> lo_, hi_;
+  UnitScale scale_;
 };
 
 /// GP of one observable at one opening, fitted to every ok run with a finite value there (replicates included: the
@@ -342,11 +379,7 @@ class GpSurface final : public DatumSurface {
 std::unique_ptr<DatumSurface> gp_for(const BaseSweep& b, double slot, Observable o, const SurrogateOptions& so,
                                      std::string& why, SurrogateLoo* loo) {
   const size_t d = b.keys.size();
-  std::vector<double> lo(d), hi(d);
-  for (size_t k = 0; k < d; ++k) {
-    lo[k] = b.axes[k].front();
-    hi[k] = b.axes[k].back();
-  }
+  UnitScale scale = unit_scale(b, so);
   std::vector<Eigen::VectorXd> us;
   std::vector<double> ys;
   for (size_t r = 0; r < b.records.size(); ++r) {
@@ -354,7 +387,7 @@ std::unique_ptr<DatumSurface> gp_for(const BaseSweep& b, double slot, Observable
     if (!std::isfinite(y)) continue;
     std::vector<double> x;
     for (const auto& k : b.keys) x.push_back(b.params[r].at(k));
-    us.push_back(GpSurface::unit(x, lo, hi));
+    us.push_back(scale(x));
     ys.push_back(y);
   }
   const size_t need = 2 * d + 2;
@@ -391,7 +424,7 @@ std::unique_ptr<DatumSurface> gp_for(const BaseSweep& b, double slot, Observable
     loo->rms_z = std::sqrt(s / static_cast<double>(n));
     loo->within_2 = within / static_cast<double>(n);
   }
-  return std::make_unique<GpSurface>(std::move(gp), std::move(lo), std::move(hi));
+  return std::make_unique<GpSurface>(std::move(gp), std::move(scale));
 }
 
 }  // namespace

@@ -22,6 +22,8 @@ struct SurrogateOptions {
   SurrogateKind kind = SurrogateKind::grid;
   GpMean mean = GpMean::linear;          ///< gp: regression basis of the mean
   GpKernel kernel = GpKernel::matern52;  ///< gp: correlation kernel
+  /// gp: base keys scaled by log10 to the unit cube (values > 0 over the design; check_log_keys), others linearly.
+  std::vector<std::string> log_keys;
 };
 
 /// The base sweep: the keys that vary (the fit's parameters), their distinct values, ties, fixed keys and runs.
@@ -45,6 +47,10 @@ struct BaseSweep {
 /// takes one folder and refuses a design that is not a full grid. Throws InputError naming the folder(s).
 BaseSweep read_base_sweep(const std::vector<std::string>& dirs, SurrogateKind kind);
 
+/// Refuses `so.log_keys` (InputError naming the diagnosis file `config_file` and the key): a name that is not a
+/// varying key of `b` (the error lists them), or a key with a value <= 0 in the design.
+void check_log_keys(const BaseSweep& b, const SurrogateOptions& so, const std::string& config_file);
+
 /// Leave-one-out check of a GP surrogate (Gp::loo, over the runs it was fitted to).
 struct SurrogateLoo {
   int runs = 0;  ///< runs the GP was fitted to (0: no GP)
@@ -62,8 +68,8 @@ class DatumSurface {
 
 /// The surrogate of observable `o` at opening `slot`: the grid surface (means over the seeds at each node) or a
 /// GP fitted to every ok run with a finite value there (the mean of the latent response as the prediction, inputs
-/// scaled to the unit cube over the axes' ends). nullptr with `why` when the datum must be left out; `loo` (gp)
-/// gets the LOO check.
+/// scaled to the unit cube over the axes' ends, by log10 for `so.log_keys`, checked by check_log_keys). nullptr
+/// with `why` when the datum must be left out; `loo` (gp) gets the LOO check.
 std::unique_ptr<DatumSurface> datum_surface(const BaseSweep& b, double slot, Observable o,
                                             const SurrogateOptions& so, std::string& why, SurrogateLoo* loo = nullptr);
 

@@ -235,6 +235,7 @@ class Loop {
 Loop::Loop(const DiagnoseInputs& in)
     : in_(in), cfg_(read_diagnose_config(in.config_file)), meas_(read_measurements(in.measurements_file)),
       base_(read_base_sweep(in.base_sweep_dirs, cfg_.surrogate.kind)), nk_(base_.keys.size()) {
+  check_log_keys(base_, cfg_.surrogate, in.config_file);
   d_.config_file = in.config_file;
   d_.angle_delta = cfg_.angle_delta;
   d_.measurements_file = in.measurements_file;

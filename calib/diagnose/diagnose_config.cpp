@@ -103,22 +103,42 @@ std::string word(const toml::table& t, const char* key, const std::string& def,
   throw InputError(file, line + ctx + "." + key + " = \"" + *v + "\" (allowed: " + list + ")");
 }
 
-/// [surrogate]: kind grid (multilinear on a full grid) or gp, and the GP's mean and kernel.
+/// surrogate.log_keys: an array of distinct key names (whether each is a varying base key, with values > 0, is
+/// checked once the base sweep is read: check_log_keys).
+std::vector<std::string> log_keys(const toml::node* n, const std::string& path) {
+  std::vector<std::string> out;
+  if (!n) return out;
+  const std::string line = "line " + std::to_string(n->source().begin.line) + ": ";
+  const toml::array* a = n->as_array();
+  if (!a)
+    throw InputError(path, line + "surrogate.log_keys must be an array of base keys, e.g. [\"contact.ced_j_m3\"]");
+  for (const auto& e : *a) {
+    const auto v = e.value<std::string>();
+    if (!v) throw InputError(path, line + "surrogate.log_keys must be an array of strings (base keys)");
+    if (std::find(out.begin(), out.end(), *v) != out.end())
+      throw InputError(path, line + "surrogate.log_keys names '" + *v + "' twice");
+    out.push_back(*v);
+  }
+  return out;
+}
+
+/// [surrogate]: kind grid (multilinear on a full grid) or gp, and the GP's mean, kernel and log-scaled keys.
 SurrogateOptions surrogate(const toml::table& root, const std::string& path) {
   SurrogateOptions o;
   const toml::node* node = root.get("surrogate");
   if (!node) return o;
   const toml::table* t = node->as_table();
   if (!t) throw InputError(path, "line " + std::to_string(node->source().begin.line) + ": surrogate must be a table");
-  check_keys(*t, {"kind", "mean", "kernel"}, path, "surrogate");
+  check_keys(*t, {"kind", "mean", "kernel", "log_keys"}, path, "surrogate");
   const bool gp = word(*t, "kind", "grid", {"grid", "gp"}, path, "surrogate") == "gp";
   o.kind = gp ? SurrogateKind::gp : SurrogateKind::grid;
-  for (const char* k : {"mean", "kernel"})
+  for (const char* k : {"mean", "kernel", "log_keys"})
     if (const toml::node* n = t->get(k); n && o.kind == SurrogateKind::grid)
       throw InputError(path, "line " + std::to_string(n->source().begin.line) + ": surrogate." + k +
                                  " applies to kind = \"gp\" only (kind is \"grid\")");
   o.mean = parse_gp_mean(word(*t, "mean", "linear", {"linear", "constant"}, path, "surrogate"));
   o.kernel = parse_gp_kernel(word(*t, "kernel", "matern52", {"matern52", "sqexp"}, path, "surrogate"));
+  o.log_keys = log_keys(t->get("log_keys"), path);
   return o;
 }
 

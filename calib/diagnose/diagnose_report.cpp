@@ -146,13 +146,29 @@ void plot_errors(const Diagnosis& d, const std::string& base, dd::io::OutputSet*
 
 bool is_gp(const Diagnosis& d) { return d.surrogate.kind == SurrogateKind::gp; }
 
+/// Which of the GP's inputs are scaled by log10 (`surrogate.log_keys`); empty when all are linear.
+std::string scaling_text(const SurrogateOptions& so) {
+  if (so.log_keys.empty()) return "";
+  std::string keys;
+  for (const auto& k : so.log_keys) keys += (keys.empty() ? "`" : ", `") + k + "`";
+  return " (by log10 for " + keys + ": `surrogate.log_keys`; the others linearly)";
+}
+
 /// What the base surrogate is, for the report's head.
 std::string surrogate_text(const Diagnosis& d) {
   if (!is_gp(d)) return "multilinear surface on the base sweep's grid (`surrogate.kind = \"grid\"`)";
   return std::string("GP emulator over the base design (`surrogate.kind = \"gp\"`): ") + to_string(d.surrogate.mean) +
-         " mean, " + to_string(d.surrogate.kernel) +
-         " kernel, inputs scaled to [0, 1] over each key's range in the design, nugget by maximum likelihood; the "
-         "prediction is the mean of the latent response";
+         " mean, " + to_string(d.surrogate.kernel) + " kernel, inputs scaled to [0, 1] over each key's range in the "
+         "design" + scaling_text(d.surrogate) + ", nugget by maximum likelihood; the prediction is the mean of the "
+         "latent response";
+}
+
+/// gp: the surrogate's fields of report.json after the kind.
+std::string gp_json(const SurrogateOptions& so) {
+  std::string keys;
+  for (const auto& k : so.log_keys) keys += (keys.empty() ? "" : ", ") + json_quote(k);
+  return ", \"mean\": " + json_quote(to_string(so.mean)) + ", \"kernel\": " + json_quote(to_string(so.kernel)) +
+         ", \"log_keys\": [" + keys + "]";
 }
 
 /// gp: the leave-one-out table of each datum's surrogate.
@@ -307,9 +323,7 @@ void write_diagnosis(const Diagnosis& d, const std::string& dir) {
      << ",\n  \"gain_pct\": " << json_num(d.gain_pct) << ",\n  \"solver_runs\": " << d.solver_runs
      << ",\n  \"angle_delta\": " << json_quote(to_string(d.angle_delta))
      << ",\n  \"surrogate\": {\"kind\": " << json_quote(to_string(d.surrogate.kind))
-     << (is_gp(d) ? ", \"mean\": " + json_quote(to_string(d.surrogate.mean)) + ", \"kernel\": " +
-                        json_quote(to_string(d.surrogate.kernel))
-                  : std::string())
+     << (is_gp(d) ? gp_json(d.surrogate) : std::string())
      << ", \"base_runs\": " << d.base_runs << ", \"seeds_per_node\": " << d.base_seeds_per_node
      << "},\n  \"base_sweeps\": [";
   for (size_t k = 0; k < d.base_sweep_dirs.size(); ++k) js << (k ? ", " : "") << json_quote(d.base_sweep_dirs[k]);

@@ -311,7 +311,8 @@ TEST_CASE("dem-diagnose on the fake solver with a GP surrogate over a Latin-hype
                 "the base sweep is not a full grid");
 }
 
-TEST_CASE("dem-diagnose on the fake solver: two --base-sweep folders merge into one GP base design",
+TEST_CASE("dem-diagnose on the fake solver: two --base-sweep folders merge into one GP base design, a bad "
+          "surrogate.log_keys is refused",
           "[diagnose][fake]") {
   Env env;
   const fs::path dir = test::fresh_dir("diagnose_fake", "gp_merge");
@@ -335,4 +336,11 @@ TEST_CASE("dem-diagnose on the fake solver: two --base-sweep folders merge into 
   // The grid surrogate takes one folder.
   check_refused(dir, kData + "/diagnose.toml", dir / "merged-2" / "synth" / "measured.toml", {w1, w2},
                 "set [surrogate] kind = \"gp\"");
+  // surrogate.log_keys must name keys the design varies (AED is tied to CED here), checked before any run.
+  fs::create_directories(dir / "log_keys");
+  const std::string log_cfg = edited_fixture(
+      dir / "log_keys", "diagnose.toml",
+      {{"[synth]", "[surrogate]\nkind = \"gp\"\nlog_keys = [\"walls.aed_j_m3\"]\n\n[synth]"}});
+  check_refused(dir, log_cfg, dir / "merged-2" / "synth" / "measured.toml", {w1, w2},
+                log_cfg + ": surrogate.log_keys: 'walls.aed_j_m3' is not a key");
 }

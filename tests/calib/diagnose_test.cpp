@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 
 #include "calib/diagnose/diagnose.hpp"
@@ -22,6 +23,11 @@ namespace {
 
 fs::path fresh(const std::string& name) { return test::fresh_dir("diagnose", name); }
 using test::write;
+
+std::string text_of(const fs::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
 
 std::string error_of(const std::function<void()>& f) {
   try {
@@ -386,6 +392,10 @@ TEST_CASE("diagnosis file: [surrogate] is grid by default, gp with its mean and 
       write(d / "gp2.toml", head + "[surrogate]\nkind = \"gp\"\nmean = \"constant\"\nkernel = \"sqexp\"\n" + cand));
   CHECK(gp2.surrogate.mean == GpMean::constant);
   CHECK(gp2.surrogate.kernel == GpKernel::sqexp);
+  CHECK(gp2.surrogate.log_keys.empty());
+  const std::string logs = "[surrogate]\nkind = \"gp\"\nlog_keys = [\"contact.ced_j_m3\", \"walls.aed_j_m3\"]\n";
+  const DiagnoseConfig lg = read_diagnose_config(write(d / "log.toml", head + logs + cand));
+  CHECK(lg.surrogate.log_keys == std::vector<std::string>{"contact.ced_j_m3", "walls.aed_j_m3"});
   auto err = [&](const std::string& name, const std::string& table) {
     return error_of([&] { read_diagnose_config(write(d / name, head + "[surrogate]\n" + table + cand)); });
   };
@@ -399,7 +409,17 @@ TEST_CASE("diagnosis file: [surrogate] is grid by default, gp with its mean and 
   CHECK_THAT(err("gridmean.toml", "mean = \"linear\"\n"),
              Catch::Contains("surrogate.mean applies to kind = \"gp\" only"));
   CHECK_THAT(err("unknown.toml", "kind = \"gp\"\nnugget = 0.1\n"),
-             Catch::Contains("unknown key 'surrogate.nugget'") && Catch::Contains("allowed: kernel, kind, mean"));
+             Catch::Contains("unknown key 'surrogate.nugget'") &&
+                 Catch::Contains("allowed: kernel, kind, log_keys, mean"));
+  CHECK_THAT(err("gridlog.toml", "log_keys = [\"contact.ced_j_m3\"]\n"),
+             Catch::Contains("gridlog.toml") && Catch::Contains("line 3") &&
+                 Catch::Contains("surrogate.log_keys applies to kind = \"gp\" only"));
+  CHECK_THAT(err("logstr.toml", "kind = \"gp\"\nlog_keys = \"contact.ced_j_m3\"\n"),
+             Catch::Contains("line 4") && Catch::Contains("surrogate.log_keys must be an array"));
+  CHECK_THAT(err("lognum.toml", "kind = \"gp\"\nlog_keys = [3]\n"),
+             Catch::Contains("surrogate.log_keys must be an array of strings"));
+  CHECK_THAT(err("logtwice.toml", "kind = \"gp\"\nlog_keys = [\"contact.ced_j_m3\", \"contact.ced_j_m3\"]\n"),
+             Catch::Contains("surrogate.log_keys names 'contact.ced_j_m3' twice"));
 }
 
 namespace {
@@ -419,8 +439,12 @@ Assignment run_at(double mu_r, double ced, double slot, int seed = -1) {
 /// The plane every hand-written run's mass loss follows, kg.
 double plane(double mu_r, double ced) { return 2 + 3 * mu_r - 4e-6 * ced; }
 
-/// A dem-sweep folder (manifest.csv, results.csv) of `runs`, each ok with the mass loss of `plane`.
-std::string sweep_folder(const fs::path& dir, const std::vector<Assignment>& runs) {
+/// A response exactly linear in mu_r and log10 CED, kg (1.3-3.8 kg over mu_r [0.1, 0.6] x CED [1e5, 2e6]).
+double log_plane(double mu_r, double ced) { return 6 + 3 * mu_r - 0.8 * std::log10(ced); }
+
+/// A dem-sweep folder (manifest.csv, results.csv) of `runs`, each ok with the mass loss `response(mu_r, ced)`.
+std::string sweep_folder(const fs::path& dir, const std::vector<Assignment>& runs,
+                         double (*response)(double, double) = plane) {
   std::vector<PlannedRun> planned;
   std::vector<RunRecord> recs;
   for (const auto& a : runs) {
@@ -429,7 +453,7 @@ std::string sweep_folder(const fs::path& dir, const std::vector<Assignment>& run
     r.run_id = planned.back().run_id;
     r.status = RunStatus::ok;
     r.slot_width_m = std::stod(a.at("apparatus.slot_width_m"));
-    r.mass_loss_kg = plane(std::stod(a.at(kMuR)), std::stod(a.at(kCed)));
+    r.mass_loss_kg = response(std::stod(a.at(kMuR)), std::stod(a.at(kCed)));
     recs.push_back(r);
   }
   plan_rows((dir / "case.toml").string(), planned, dir.string(), "test");
@@ -441,6 +465,13 @@ std::string sweep_folder(const fs::path& dir, const std::vector<Assignment>& run
 std::vector<std::pair<double, double>> scattered(int n, std::uint64_t seed) {
   std::vector<std::pair<double, double>> p;
   for (const auto& u : latin_hypercube(n, 2, seed)) p.emplace_back(0.1 + 0.5 * u[0], 4e5 * u[1]);
+  return p;
+}
+
+/// Latin-hypercube points over mu_r [0.1, 0.6] x CED [1e5, 2e6], CED uniform in log10 (as a calibration samples).
+std::vector<std::pair<double, double>> scattered_log(int n, std::uint64_t seed) {
+  std::vector<std::pair<double, double>> p;
+  for (const auto& u : latin_hypercube(n, 2, seed)) p.emplace_back(0.1 + 0.5 * u[0], 1e5 * std::pow(20.0, u[1]));
   return p;
 }
 
@@ -491,6 +522,89 @@ TEST_CASE("GP base surrogate: a linear-mean GP reproduces an exactly linear resp
   const BaseSweep bf = read_base_sweep({sweep_folder(few, five)}, SurrogateKind::gp);
   CHECK_FALSE(datum_surface(bf, 0.1, Observable::mass_loss, so, why));
   CHECK_THAT(why, Catch::Contains("needs 6 ok runs") && Catch::Contains("has 5"));
+}
+
+TEST_CASE("GP base surrogate: with surrogate.log_keys a linear-mean GP reproduces a response linear in log10 CED, "
+          "without them it does not",
+          "[diagnose]") {
+  // CED sampled uniformly in log10 over [1e5, 2e6], the response exactly linear in mu_r and log10 CED. Scaled by
+  // log10 the response is a plane in the GP's inputs: the GLS trend of a linear mean is the plane itself and the GP
+  // mean reproduces it up to rounding (the tolerance: 1e-8 kg on values of 1.3-3.8 kg). Scaled linearly it is curved
+  // in CED, and the GP only approximates it between the runs: the tolerance tells the two apart.
+  const fs::path d = fresh("gp_log");
+  std::vector<Assignment> runs;
+  for (const auto& [m, c] : scattered_log(14, 5)) runs.push_back(run_at(m, c, 0.1));
+  const BaseSweep b = read_base_sweep({sweep_folder(d, runs, log_plane)}, SurrogateKind::gp);
+  REQUIRE(b.keys == std::vector<std::string>{kCed, kMuR});
+  SurrogateOptions so;
+  so.kind = SurrogateKind::gp;
+  so.log_keys = {kCed};
+  REQUIRE_NOTHROW(check_log_keys(b, so, "diag.toml"));
+  std::string why;
+  const auto s = datum_surface(b, 0.1, Observable::mass_loss, so, why);
+  REQUIRE(s);
+  std::vector<std::pair<double, double>> probes = scattered_log(40, 9);  // off the design's points
+  for (double m : {b.axes[1].front(), b.axes[1].back()})
+    for (double c : {b.axes[0].front(), b.axes[0].back()}) probes.emplace_back(m, c);  // the box's corners
+  auto worst = [&](const DatumSurface& g) {
+    double e = 0;
+    for (const auto& [m, c] : probes) e = std::max(e, std::abs(g.eval({c, m}) - log_plane(m, c)));
+    return e;
+  };
+  SurrogateOptions linear = so;
+  linear.log_keys.clear();
+  const auto sl = datum_surface(b, 0.1, Observable::mass_loss, linear, why);
+  REQUIRE(sl);
+  INFO("largest errors: log10 CED " << worst(*s) << " kg, linear CED " << worst(*sl) << " kg");
+  CHECK(worst(*s) < 1e-8);
+  CHECK(worst(*sl) > 1e-6);
+}
+
+TEST_CASE("GP base surrogate: surrogate.log_keys refuses a key the base sweep does not vary and a value <= 0, "
+          "naming the diagnosis file, the key and the allowed keys",
+          "[diagnose]") {
+  std::vector<Assignment> runs;
+  for (const auto& [m, c] : scattered(14, 5)) runs.push_back(run_at(m, c, 0.1));  // CED over (0, 4e5)
+  const std::string dir = sweep_folder(fresh("gp_log_keys"), runs);
+  const BaseSweep b = read_base_sweep({dir}, SurrogateKind::gp);
+  SurrogateOptions so;
+  so.kind = SurrogateKind::gp;
+  auto err = [&](const std::vector<std::string>& keys) {
+    so.log_keys = keys;
+    return error_of([&] { check_log_keys(b, so, "diag.toml"); });
+  };
+  CHECK(err({kCed, kMuR}).empty());
+  const auto varied = Catch::Contains("allowed: contact.ced_j_m3, contact.rolling_friction");
+  CHECK_THAT(err({kCed, "walls.aed_j_m3"}),  // AED is tied to CED in this sweep, not a parameter of the fit
+             Catch::Contains("diag.toml") && Catch::Contains("surrogate.log_keys: 'walls.aed_j_m3' is not a key") &&
+                 Catch::Contains(dir) && Catch::Contains("tied to contact.ced_j_m3") && varied);
+  CHECK_THAT(err({"walls.friction"}),
+             Catch::Contains("'walls.friction' is not a key") && Catch::Contains("fixed at 0.41") && varied);
+  CHECK_THAT(err({"contact.ced"}), Catch::Contains("'contact.ced' is not a key") && varied);
+  runs.push_back(run_at(0.3, 0, 0.1));
+  const std::string zero = sweep_folder(fresh("gp_log_zero"), runs);
+  const BaseSweep bz = read_base_sweep({zero}, SurrogateKind::gp);
+  so.log_keys = {kCed};
+  CHECK_THAT(error_of([&] { check_log_keys(bz, so, "diag.toml"); }),
+             Catch::Contains("diag.toml") &&
+                 Catch::Contains("surrogate.log_keys: 'contact.ced_j_m3' takes the value 0") && Catch::Contains(zero) &&
+                 Catch::Contains("allowed: keys whose values are all > 0"));
+}
+
+TEST_CASE("diagnosis report: the GP surrogate's log keys are listed in report.md and report.json", "[diagnose]") {
+  const fs::path d = fresh("report_log_keys");
+  Diagnosis x;  // nothing but the surrogate: the report's head
+  x.surrogate.kind = SurrogateKind::gp;
+  x.surrogate.log_keys = {kCed, "walls.aed_j_m3"};
+  write_diagnosis(x, (d / "log").string());
+  CHECK_THAT(text_of(d / "log" / "report.md"),
+             Catch::Contains("by log10 for `contact.ced_j_m3`, `walls.aed_j_m3`: `surrogate.log_keys`"));
+  CHECK_THAT(text_of(d / "log" / "report.json"),
+             Catch::Contains("\"kernel\": \"matern52\", \"log_keys\": [\"contact.ced_j_m3\", \"walls.aed_j_m3\"]"));
+  x.surrogate.log_keys.clear();
+  write_diagnosis(x, (d / "lin").string());
+  CHECK_THAT(text_of(d / "lin" / "report.md"), !Catch::Contains("log10"));
+  CHECK_THAT(text_of(d / "lin" / "report.json"), Catch::Contains("\"log_keys\": []"));
 }
 
 TEST_CASE("base sweep: a calibration's waves and confirmation runs merge into one design, mismatches name both",
