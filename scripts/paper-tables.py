@@ -128,7 +128,9 @@ def fill_table(rows):
 
 
 def ced_label(ced):
-    """7e5, 4.2e5, 1.17e6: up to three significant digits, no trailing zeros."""
+    """7e5, 4.2e5, 1.17e6: up to three significant digits, no trailing zeros; 0 as 0."""
+    if ced == 0:
+        return "0"
     mantissa, exponent = f"{ced:.2e}".split("e")
     return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
 
