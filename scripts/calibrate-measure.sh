@@ -4,7 +4,8 @@
 # target`, `plan`, `run`, `report`; then two grids over the same four parameters, ranges and openings (dem-sweep:
 # one of about one calibration's cost, one of about 10x), each run once and judged against every target by the
 # band rule; then the comparison table. Stage `paper`: dem-calibrate on the mid rig against the paper's
-# measurements (at most 150 runs), then one full-size run of its best point at 120 mm. Each finished step adds a
+# measurements (at most 150 runs), the discrepancy loop over its runs (dem-diagnose, GP surrogate), then one
+# full-size run of its best point at 120 mm. Each finished step adds a
 # provenance row (commit, case, seed, threads, runs, wall time, core-hours) to the steps table, refreshes the
 # comparison table and copies the step's report; all of it is committed at once, so a fresh machine loses at most
 # the runs in flight. Every tool below resumes from its run files, so a stopped campaign goes on where it was.
@@ -16,8 +17,9 @@
 #        bash scripts/calibrate-measure.sh report                # print the comparison table (markdown)
 # Env: MEASURE_DIR (folders of the runs; default out/calibrate-measure), RESULTS_DIR (tables and reports; default
 # data/calibrate/results), PROCS (2) runs at a time with THREADS (1) threads each, PAPER_PROCS (1) and
-# PAPER_THREADS (2) for stage paper, PAPER_FULL_SCALE (KEY=FACTOR words: the mid rig's best point to the full
-# rig's; default CED and AED x 5/3), PAPER_RUN_OPTS (more `dem-calibrate run` options there, e.g. `--slurm
+# PAPER_THREADS (2) for stage paper, PAPER_DIAG and PAPER_DIAG_MEAS (its diagnosis and measurement files),
+# PAPER_FULL_SCALE (KEY=FACTOR words: the mid rig's best point to the full rig's; default CED and AED x 5/3),
+# PAPER_RUN_OPTS (more `dem-calibrate run` options there, e.g. `--slurm
 # --submit`), NICE (10), COMMIT_RESULTS (1: git-commit the results after each step),
 # TARGETS (the three calibration files), GRID_EQUAL (3,3,3,2) and GRID_10X (5,5,5,4) points per parameter,
 # CAL_SET (overrides for every calibration file, `SECTION.KEY=VALUE` words), SOLVER (another dem-run), NO_CHECK
@@ -55,6 +57,8 @@ TARGETS=${TARGETS:-"data/calibrate/small_known_truth.toml data/calibrate/small_k
 data/calibrate/small_known_truth_3.toml"}
 PAPER_CAL=${PAPER_CAL:-data/calibrate/paper_mid.toml}
 PAPER_FULL_CASE=${PAPER_FULL_CASE:-data/cases/paper.toml}
+PAPER_DIAG=${PAPER_DIAG:-data/diagnose/paper_mid_diagnose.toml}
+PAPER_DIAG_MEAS=${PAPER_DIAG_MEAS:-data/paper/measurements_mid_rig.toml}
 # The mid rig's CED and AED times s = 5/3 are the full rig's (docs/fidelity.md, "Coarse graining and cohesion").
 PAPER_FULL_SCALE=${PAPER_FULL_SCALE:-"contact.ced_j_m3=5/3 walls.aed_j_m3=5/3"}
 read -ra TARGET_LIST <<< "$TARGETS"
@@ -232,6 +236,25 @@ EOF
     "${res//,/;}" "$dir"
 }
 
+step_diagnose_paper() {  # the discrepancy loop on the paper's data, over the paper_mid calibration's runs
+  local name=paper_diag dir=$D/paper_diag cal=$D/paper_mid bases=()
+  is_done "$name" && return 0
+  [ -f "$cal/result.toml" ] || { log "$name: needs the finished paper_mid calibration"; return 1; }
+  local m
+  for m in "$cal"/*/manifest.csv; do [ -f "$(dirname "$m")/results.csv" ] && bases+=(--base-sweep "$(dirname "$m")"); done
+  log "$name: dem-diagnose $(rel "$ROOT/$PAPER_DIAG") over ${#bases[@]} folders of paper_mid"
+  timed "$name" "$BUILD/dem-diagnose" run "$ROOT/$PAPER_DIAG" --measurements "$ROOT/$PAPER_DIAG_MEAS" "${bases[@]}" \
+    --out "$dir" -P "$PAPER_PROCS" -T "$PAPER_THREADS" --quiet "${solver_opt[@]}" ||
+    { log "$name: dem-diagnose failed (exit $?; a rerun resumes)"; return 1; }
+  [ -f "$dir/report.md" ] || { log "$name: no report"; return 1; }
+  mkdir -p "$dir/report"
+  cp "$dir"/report.md "$dir"/report.json "$dir/report/"
+  cp "$dir"/*.png "$dir/report/" 2> /dev/null || true
+  record "$name" diagnose "$ROOT/$PAPER_DIAG" "$ROOT/data/cases/paper_mid.toml" "diagnosis file's seeds" \
+    "$PAPER_THREADS" "$PAPER_PROCS" "$(grep -m1 '^## Named cause' "$dir/report.md" | sed 's/^## Named cause: *//; s/[*]//g; s/,/;/g')" \
+    "$dir" "$dir"/noise "$dir"/candidate_* "$dir"/confirm
+}
+
 run_small() {
   local t bad=0
   log "campaign start: stage small, $(n_targets) targets, grids $GRID_EQUAL and $GRID_10X, -P $PROCS -T $THREADS"
@@ -249,6 +272,7 @@ run_paper() {
   log "campaign start: stage paper, -P $PAPER_PROCS -T $PAPER_THREADS"
   # shellcheck disable=SC2086
   step_calibrate paper_mid "$ROOT/$PAPER_CAL" "" "$PAPER_PROCS" "$PAPER_THREADS" $PAPER_RUN_OPTS || return 1
+  step_diagnose_paper || return 1
   step_full120 || return 1
   log "stage paper: nothing left to do"
 }
@@ -306,7 +330,7 @@ case "$verb" in
     running && echo "running (pid $(cat "$PIDFILE")), log $LOG" || echo "not running"
     case "$stage" in
       small) status_small ;;
-      paper) status_line paper_mid; status_line paper_full120 ;;
+      paper) status_line paper_mid; status_line paper_diag; status_line paper_full120 ;;
       *) echo "stage: small or paper" >&2; exit 2 ;;
     esac
     ;;
