@@ -80,6 +80,21 @@ TEST_CASE("measurement file: rep_std and reps are read, a negative scatter names
   CHECK_THAT(error_of([&] { read_measurements(bad); }), Catch::Contains("opening[0].mass_loss_kg.rep_std"));
 }
 
+TEST_CASE("measurement file: the mid rig's keeps mass loss, widens the AOR band and drops the shear angle", "[diagnose]") {
+  const Measurements m = read_measurements(std::string(DD_SOURCE_DIR) + "/data/paper/measurements_mid_rig.toml");
+  REQUIRE(m.openings.size() == 3);
+  CHECK(m.openings[0].arched);
+  for (size_t o = 1; o < 3; ++o)
+    for (const auto& t : m.openings[o].targets) {
+      if (t.observable == Observable::shear_angle) CHECK_FALSE(t.use);
+      if (t.observable == Observable::mass_loss) CHECK(t.half_width == Approx(0.1 * t.mean));
+      if (t.observable == Observable::aor) {  // 3 sqrt((0.1 mean / 3)^2 + 4^2): the 10 % band plus a 4 deg sd
+        CHECK(t.use);
+        CHECK(t.half_width == Approx(3 * std::sqrt(std::pow(0.1 * t.mean / 3, 2) + 16)).margin(0.05));
+      }
+    }
+}
+
 TEST_CASE("diagnosis file: the shipped one parses with its four candidates", "[diagnose]") {
   const DiagnoseConfig c = read_diagnose_config(std::string(DD_SOURCE_DIR) + "/data/diagnose/diagnose.toml");
   REQUIRE(c.candidates.size() == 4);
@@ -93,6 +108,13 @@ TEST_CASE("diagnosis file: the shipped one parses with its four candidates", "[d
       read_diagnose_config(std::string(DD_SOURCE_DIR) + "/data/diagnose/paper_diagnose.toml");
   REQUIRE(paper.candidates.size() == 4);
   CHECK(paper.candidates[3].name == "consolidation_cohesion");
+  // The mid rig's file: a GP over a calibration's runs, in which AED is a base parameter (no wall-adhesion candidate).
+  const DiagnoseConfig mid =
+      read_diagnose_config(std::string(DD_SOURCE_DIR) + "/data/diagnose/paper_mid_diagnose.toml");
+  CHECK(mid.surrogate.kind == SurrogateKind::gp);
+  CHECK(mid.surrogate.log_keys == std::vector<std::string>{"contact.ced_j_m3", "walls.aed_j_m3"});
+  REQUIRE(mid.candidates.size() == 3);
+  for (const auto& k : mid.candidates) CHECK(k.key != "walls.aed_j_m3");
   CHECK(c.noise_seeds.size() >= 2);
   for (const auto& k : c.candidates) CHECK(k.synth_hi >= k.synth_lo);
   CHECK(c.truth.count("contact.ced_j_m3") == 1);
