@@ -497,6 +497,21 @@ std::vector<std::pair<double, double>> scattered_log(int n, std::uint64_t seed) 
   return p;
 }
 
+/// Probe points (mu_r, CED) plus the four corners of the design's box (axes: CED, mu_r).
+std::vector<std::pair<double, double>> with_corners(std::vector<std::pair<double, double>> probes, const BaseSweep& b) {
+  for (double m : {b.axes[1].front(), b.axes[1].back()})
+    for (double c : {b.axes[0].front(), b.axes[0].back()}) probes.emplace_back(m, c);
+  return probes;
+}
+
+/// The largest |surface - response| over the probes.
+double largest_error(const DatumSurface& g, const std::vector<std::pair<double, double>>& probes,
+                     double (*response)(double, double)) {
+  double e = 0;
+  for (const auto& [m, c] : probes) e = std::max(e, std::abs(g.eval({c, m}) - response(m, c)));
+  return e;
+}
+
 }  // namespace
 
 TEST_CASE("GP base surrogate: a linear-mean GP reproduces an exactly linear response over a scattered design",
@@ -520,14 +535,8 @@ TEST_CASE("GP base surrogate: a linear-mean GP reproduces an exactly linear resp
   REQUIRE(s);
   CHECK(why.empty());
   CHECK(loo.runs == 14);
-  std::vector<std::pair<double, double>> probes = scattered(40, 9);  // off the design's points
-  for (double m : {b.axes[1].front(), b.axes[1].back()})
-    for (double c : {b.axes[0].front(), b.axes[0].back()}) probes.emplace_back(m, c);  // the box's corners
-  auto worst = [&](const DatumSurface& g) {
-    double e = 0;
-    for (const auto& [m, c] : probes) e = std::max(e, std::abs(g.eval({c, m}) - plane(m, c)));
-    return e;
-  };
+  const auto probes = with_corners(scattered(40, 9), b);  // off the design's points
+  auto worst = [&](const DatumSurface& g) { return largest_error(g, probes, plane); };
   CHECK(worst(*s) < 1e-8);
   SurrogateOptions constant = so;
   constant.mean = GpMean::constant;
@@ -565,14 +574,8 @@ TEST_CASE("GP base surrogate: with surrogate.log_keys a linear-mean GP reproduce
   std::string why;
   const auto s = datum_surface(b, 0.1, Observable::mass_loss, so, why);
   REQUIRE(s);
-  std::vector<std::pair<double, double>> probes = scattered_log(40, 9);  // off the design's points
-  for (double m : {b.axes[1].front(), b.axes[1].back()})
-    for (double c : {b.axes[0].front(), b.axes[0].back()}) probes.emplace_back(m, c);  // the box's corners
-  auto worst = [&](const DatumSurface& g) {
-    double e = 0;
-    for (const auto& [m, c] : probes) e = std::max(e, std::abs(g.eval({c, m}) - log_plane(m, c)));
-    return e;
-  };
+  const auto probes = with_corners(scattered_log(40, 9), b);  // off the design's points
+  auto worst = [&](const DatumSurface& g) { return largest_error(g, probes, log_plane); };
   SurrogateOptions linear = so;
   linear.log_keys.clear();
   const auto sl = datum_surface(b, 0.1, Observable::mass_loss, linear, why);
