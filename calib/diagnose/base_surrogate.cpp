@@ -35,17 +35,17 @@ double mean_finite(const std::vector<double>& v, size_t* n) {
   return k ? s / k : std::numeric_limits<double>::quiet_NaN();
 }
 
-namespace {
-
-constexpr const char* kSlotKey = "apparatus.slot_width_m";
-constexpr const char* kSeedKey = "run.seed";
-
 double to_number(const std::string& s, const std::string& file, const std::string& key) {
   char* end = nullptr;
   const double v = std::strtod(s.c_str(), &end);
   if (end == s.c_str() || *end != '\0') throw InputError(file, "value '" + s + "' of '" + key + "' is not a number");
   return v;
 }
+
+namespace {
+
+constexpr const char* kSlotKey = "apparatus.slot_width_m";
+constexpr const char* kSeedKey = "run.seed";
 
 std::string joined(const std::vector<std::string>& v, const char* sep = ", ") {
   std::string s;

@@ -79,5 +79,7 @@ bool same_opening(double a, double b);
 double value_of(const RunRecord& r, Observable o);
 /// Mean of the finite values (NaN when none); `n` gets their count.
 double mean_finite(const std::vector<double>& v, size_t* n = nullptr);
+/// `s` as a number; InputError naming `file` and `key` when it is not one.
+double to_number(const std::string& s, const std::string& file, const std::string& key);
 
 }  // namespace dd::calib

@@ -31,13 +31,6 @@ std::string Datum::label() const { return std::string(key_of(observable)) + "@" 
 
 namespace {
 
-double to_number(const std::string& s, const std::string& file, const std::string& key) {
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (end == s.c_str() || *end != '\0') throw InputError(file, "value '" + s + "' of '" + key + "' is not a number");
-  return v;
-}
-
 /// Rounds to 4 significant digits: fitted points become readable run parameters.
 double round4(double v) {
   if (v == 0 || !std::isfinite(v)) return v;
